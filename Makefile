@@ -1,0 +1,64 @@
+# Workspace tasks. Every target is idempotent: the venv is rebuilt only when requirements.txt
+# or constraints.txt change, the colcon workspace only when a file under ros_ws/src changes.
+SHELL := bash
+.SHELLFLAGS := -euo pipefail -c
+.DEFAULT_GOAL := test
+.DELETE_ON_ERROR:
+
+PYTHON ?=
+ARGS ?=
+
+VENV_STAMP := .venv/.installed
+BUILD_STAMP := ros_ws/install/.built
+# The list of source files is a prerequisite too, so that a deleted or renamed file rebuilds.
+SRC_LIST := .cache/make/src-files
+# What colcon installs: everything under ros_ws/src but the tests and Python/numba caches.
+SRC_FILES := $(shell find ros_ws/src -type f -not -path '*/test/*' -not -path '*/__pycache__/*' \
+                -not -name '*.pyc' -not -path '*.egg-info/*' 2>/dev/null | LC_ALL=C sort)
+
+.PHONY: venv build test lint demo constraints clean distclean FORCE
+
+venv: $(VENV_STAMP)
+
+$(VENV_STAMP): requirements.txt constraints.txt tools/make-venv
+	tools/make-venv $(PYTHON)
+	touch $@
+
+# Refreeze constraints.txt after changing requirements.txt: rebuilds the venv from
+# requirements.txt alone, so versions that only constraints.txt pinned may move too.
+constraints:
+	tools/make-venv --unconstrained $(PYTHON)
+	.venv/bin/python tools/freeze-constraints.py > constraints.txt
+	touch $(VENV_STAMP)
+
+$(SRC_LIST): FORCE
+	@mkdir -p $(@D)
+	@printf '%s\n' $(SRC_FILES) > $@.new
+	@if cmp -s $@.new $@; then rm $@.new; else mv $@.new $@; fi
+
+build: $(BUILD_STAMP)
+
+# A clean build each time (about 2 s): `setup.py install` never removes what an earlier build
+# installed, so a module deleted from the sources would otherwise stay importable. No
+# --symlink-install: the tests then exercise the installed files, and a change reaches them
+# through this rule, which reruns whenever a file under ros_ws/src (tests aside) changes.
+$(BUILD_STAMP): $(VENV_STAMP) $(SRC_LIST) $(SRC_FILES)
+	rm -rf ros_ws/build ros_ws/install
+	source tools/env.sh --underlay && cd ros_ws && \
+	  colcon --log-base log build --base-paths src --build-base build --install-base install
+	touch $@
+
+test: $(BUILD_STAMP)
+	tools/run-tests $(ARGS)
+
+lint: $(VENV_STAMP)
+	.venv/bin/ruff check .
+
+demo: $(BUILD_STAMP)
+	source tools/env.sh && .venv/bin/python -m gpfrl_core.demo $(ARGS)
+
+clean:
+	rm -rf ros_ws/build ros_ws/install ros_ws/log .cache .pytest_cache .ruff_cache .hypothesis
+
+distclean: clean
+	rm -rf .venv

@@ -1,0 +1,1 @@
+"""Launch files and recording for the GPFRL experiments."""

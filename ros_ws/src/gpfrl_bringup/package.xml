@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gpfrl_bringup</name>
+  <version>0.1.0</version>
+  <description>Launch files, worlds and recording for the GPFRL experiments.</description>
+  <maintainer email="maintainers@users.noreply.gpfrlon.example">GPFRL maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <!-- mcap (the recorder's file format) is not a rosdep key here: it comes from PyPI
+       (requirements.txt pins it; on a ROS install: pip install mcap). -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

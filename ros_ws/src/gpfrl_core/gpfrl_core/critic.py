@@ -1,0 +1,69 @@
+"""The critic: prediction of eventual reinforcement (eq. 5.11), internal reinforcement (eq. 5.10)
+and the critic weight update (eq. 5.19).
+
+Critic weights ``v`` have shape ``(J, K)``, one column per agent, like the actor's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gpfrl_core._jit import kernel
+from gpfrl_core.actor import clamp
+
+#: Forms of the internal reinforcement.
+TD_TEXT = 0  # eq. 5.10: r + gamma * p(t) - p(t-1)
+TD_APPENDIX_C = 1  # appendix C (DC motor): r + gamma * (p(t) - p(t-1))
+
+TD_FORMS = {"text": TD_TEXT, "appendix_c": TD_APPENDIX_C}
+
+#: Direction of the critic step.
+PRINTED = -1.0  # eq. 5.19: v -= beta * rbar * M   (climbs under a -1 failure reward)
+TD = 1.0  # temporal-difference descent: v += beta * rbar * M
+
+
+@kernel
+def predictions(M: NDArray[np.float64], v: NDArray[np.float64], p: NDArray[np.float64]) -> None:
+    """Eq. 5.11: ``p_k = sum_j M_j v_jk``."""
+    J, K = v.shape
+    for k in range(K):
+        acc = 0.0
+        for j in range(J):
+            acc += M[j] * v[j, k]
+        p[k] = acc
+
+
+@kernel
+def internal_reinforcement(
+    r: NDArray[np.float64],
+    p: NDArray[np.float64],
+    p_old: NDArray[np.float64],
+    gamma: float,
+    form: int,
+    rbar: NDArray[np.float64],
+) -> None:
+    """Eq. 5.10 (``TD_TEXT``) or appendix C's form (``TD_APPENDIX_C``), per agent ``k``."""
+    for k in range(rbar.shape[0]):
+        if form == TD_APPENDIX_C:
+            rbar[k] = r[k] + gamma * (p[k] - p_old[k])
+        else:
+            rbar[k] = r[k] + gamma * p[k] - p_old[k]
+
+
+@kernel
+def critic_update(
+    v: NDArray[np.float64],
+    beta: float,
+    sign: float,
+    rbar: NDArray[np.float64],
+    credit: NDArray[np.float64],
+    lo: float,
+    hi: float,
+) -> None:
+    """Eq. 5.19 with ``sign`` = -1: ``v_jk -= beta' * rbar_k * M_j``; with ``sign`` = +1 the
+    temporal-difference direction. ``v`` is clamped to ``[lo, hi]`` (appendix D: +-10)."""
+    J, K = v.shape
+    for j in range(J):
+        for k in range(K):
+            v[j, k] = clamp(v[j, k] + sign * beta * rbar[k] * credit[j], lo, hi)

@@ -1,0 +1,57 @@
+"""The stochastic noise generator: eta_k = N(0, sigma_k) (eq. 5.7) with the width sigma_k of
+eq. 5.8 or of one of the code's variants.
+
+The width is driven either by the critic's prediction ``p_k`` (eq. 5.8's text, appendices A and
+B) or by the action probability ``P_k`` (Table 5.1). A negative width (appendix A's form for
+``p < 0``) is used as printed: ``sigma * z`` with ``z`` standard normal.
+"""
+
+from __future__ import annotations
+
+import math
+
+from gpfrl_core._jit import kernel
+
+NOISE_NONE = 0  # appendix D: no exploration noise
+NOISE_TEXT = 1  # eq. 5.8 as the text explains it: 1 / (1 + e^(-2 p_k))
+NOISE_TABLE = 2  # Table 5.1: 2 / (1 + e^(-2 P_k)) - 1
+NOISE_GRID = 3  # appendix A: 2 logsig(p_k) - 1
+NOISE_CARTPOLE = 4  # appendix B: 1 / (1 + e^(2 p_k))   (the code then divides the noise by 10)
+NOISE_CONSTANT = 5  # a fixed width sigma0
+
+NOISE_WIDTHS = {
+    "none": NOISE_NONE,
+    "text": NOISE_TEXT,
+    "table_5_1": NOISE_TABLE,
+    "appendix_a": NOISE_GRID,
+    "appendix_b": NOISE_CARTPOLE,
+    "constant": NOISE_CONSTANT,
+}
+
+
+@kernel
+def noise_width(kind: int, p: float, P: float, sigma0: float) -> float:
+    """Eq. 5.8 and its variants: the width sigma_k from ``p_k`` or ``P_k`` (see the kinds)."""
+    if kind == NOISE_TEXT:
+        return 1.0 / (1.0 + math.exp(-2.0 * p))
+    if kind == NOISE_TABLE:
+        return 2.0 / (1.0 + math.exp(-2.0 * P)) - 1.0
+    if kind == NOISE_GRID:
+        return 2.0 / (1.0 + math.exp(-p)) - 1.0
+    if kind == NOISE_CARTPOLE:
+        return 1.0 / (1.0 + math.exp(2.0 * p))
+    if kind == NOISE_CONSTANT:
+        return sigma0
+    return 0.0
+
+
+@kernel
+def noise(sigma: float, z: float, scale: float, clip: float) -> float:
+    """Eq. 5.7: ``eta = scale * sigma * z`` for a standard normal ``z``, limited to +-``clip``
+    (appendix A clips at 1; appendix B's scale is 1/10)."""
+    eta = scale * sigma * z
+    if eta > clip:
+        return clip
+    if eta < -clip:
+        return -clip
+    return eta

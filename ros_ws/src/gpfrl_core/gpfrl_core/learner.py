@@ -1,0 +1,458 @@
+"""The GPFRL learner: the per-step loop of Table 5.1 composed from the equation kernels, with
+save and load.
+
+One learning step has two halves, kept apart so a plant loop can sit between them:
+
+* :func:`observe_kernel` -- fuzzify the new inputs (eq. 5.1, 5.5), predict (eq. 5.11), form the
+  internal reinforcement (eq. 5.10) and update the critic (eq. 5.19) and the actor (appendix D,
+  optionally with appendix B's trace);
+* :func:`act_kernel` -- success and action probabilities (eq. 5.2-5.4), exploration noise
+  (eq. 5.7, 5.8) and the action selection of the experiment.
+
+Both are compiled kernels over the arrays of :class:`Params` and :class:`State`, so the ROS
+node (through :class:`GPFRL`) and the compiled benchmark loops run the same code.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gpfrl_core import actor, critic, exploration, fuzzy, selection
+from gpfrl_core._jit import kernel
+from gpfrl_core.config import LearnerConfig, load_config
+
+POLICY_FORMAT = "gpfrl-policy/1"
+
+
+class PolicyFileError(ValueError):
+    """A policy file cannot be read or does not hold a GPFRL policy."""
+
+
+class Params(NamedTuple):
+    """Fixed numbers of a learner, in the form the kernels take (built from a config)."""
+
+    scales: NDArray[np.float64]  # (l,) factor per input
+    mf_input: NDArray[np.int64]  # (n_mf,) input of each membership function
+    centres: NDArray[np.float64]  # (n_mf,)
+    sigmas: NDArray[np.float64]  # (n_mf,)
+    shapes: NDArray[np.int64]  # (n_mf,)
+    rules: NDArray[np.int64]  # (J, l) membership function of each input in each rule
+    tnorm: int
+    floor: float
+    normalise_basis: bool
+    s_kind: int
+    normalise_rho: bool
+    gradient: int
+    trace_b: bool
+    alpha: float
+    w_lo: float
+    w_hi: float
+    rho_guard: float
+    noise_credit: bool
+    beta: float
+    gamma: float
+    critic_sign: float
+    td_form: int
+    v_lo: float
+    v_hi: float
+    terminal_code: bool
+    credit_previous: bool
+    rule_trace: float
+    noise_kind: int
+    noise_scale: float
+    noise_clip: float
+    sigma0: float
+    selection: int
+    behaviours: NDArray[np.float64]  # (K, n_out)
+    gain: float
+    limit: float
+    epsilon: float
+    threshold: float
+    low: float
+    high: float
+
+
+class State(NamedTuple):
+    """Everything a learner changes while it learns (arrays, so the kernels can write them)."""
+
+    w: NDArray[np.float64]  # (J, K) actor weights
+    v: NDArray[np.float64]  # (J, K) critic weights
+    g_prev: NDArray[np.float64]  # (J, K) appendix B's trace: the previous step's factor
+    g: NDArray[np.float64]  # (J, K) this step's factor
+    rho: NDArray[np.float64]  # (J, K) success probabilities of the last action
+    M: NDArray[np.float64]  # (J,) firing strengths of the current state
+    M_new: NDArray[np.float64]  # (J,) scratch: strengths of the state being observed
+    trace: NDArray[np.float64]  # (J,) rules credited by the step (or their trace)
+    x: NDArray[np.float64]  # (l,) scaled inputs
+    mu: NDArray[np.float64]  # (n_mf,) membership grades
+    p: NDArray[np.float64]  # (K,) prediction p_k(t)
+    p_old: NDArray[np.float64]  # (K,) the latest prediction, p_k(t-1) for the next step
+    r: NDArray[np.float64]  # (K,) external reinforcement of the last step
+    rbar: NDArray[np.float64]  # (K,) internal reinforcement of the last step
+    P: NDArray[np.float64]  # (K,) action probabilities
+    sigma: NDArray[np.float64]  # (K,) noise widths
+    eta: NDArray[np.float64]  # (K,) noise taken
+    action_credit: NDArray[np.float64]  # (K,) scratch
+    u: NDArray[np.float64]  # (n_out,) action values
+    counters: NDArray[np.int64]  # [steps, terminal steps, chosen agent]
+
+
+STATE_FIELDS = State._fields
+
+
+@kernel
+def _strengths(c: Params, s: State, raw: NDArray[np.float64], M: NDArray[np.float64]) -> None:
+    """Eq. 5.1 and 5.5 (and 5.6 when configured) for raw inputs ``raw`` into ``M``."""
+    for i in range(raw.shape[0]):
+        s.x[i] = c.scales[i] * raw[i]
+    fuzzy.fuzzify(s.x, c.mf_input, c.centres, c.sigmas, c.shapes, s.mu)
+    fuzzy.firing_strengths(s.mu, c.rules, c.tnorm, c.floor, M)
+    if c.normalise_basis:
+        fuzzy.normalise_basis(M, M)
+
+
+@kernel
+def reset_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
+    """Start an episode in the state ``raw``: p(t-1) = its prediction, traces cleared."""
+    _strengths(c, s, raw, s.M)
+    critic.predictions(s.M, s.v, s.p_old)
+    s.trace.fill(0.0)
+    s.g_prev.fill(0.0)
+    s.eta.fill(0.0)
+
+
+@kernel
+def observe_kernel(
+    c: Params, s: State, raw: NDArray[np.float64], r: NDArray[np.float64], terminal: bool
+) -> None:
+    """One learning step on the new inputs ``raw`` with external reinforcement ``r`` (per agent).
+
+    On a ``terminal`` step the prediction of the new state is 0 (appendix B); the state
+    observed becomes the current one either way.
+    """
+    _strengths(c, s, raw, s.M_new)
+    critic.predictions(s.M_new, s.v, s.p)
+    for k in range(s.p.shape[0]):
+        if terminal:
+            s.p[k] = 0.0
+            if c.terminal_code:
+                s.p_old[k] = 0.0
+        s.r[k] = r[k]
+    critic.internal_reinforcement(s.r, s.p, s.p_old, c.gamma, c.td_form, s.rbar)
+    credited = s.M if c.credit_previous else s.M_new
+    for j in range(credited.shape[0]):
+        s.trace[j] = c.rule_trace * s.trace[j] + credited[j]
+    if not c.trace_b:
+        actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
+        actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)
+    for k in range(s.eta.shape[0]):
+        s.action_credit[k] = s.eta[k] if c.noise_credit else 1.0
+    g = s.g_prev if c.trace_b else s.g
+    actor.actor_update(s.w, c.alpha, s.rbar, s.trace, g, s.action_credit, c.w_lo, c.w_hi)
+    critic.critic_update(s.v, c.beta, c.critic_sign, s.rbar, s.trace, c.v_lo, c.v_hi)
+    if c.trace_b:
+        if terminal:
+            s.g_prev.fill(0.0)
+        else:
+            actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g_prev)
+    for k in range(s.p.shape[0]):
+        s.p_old[k] = s.p[k]
+    for j in range(s.M.shape[0]):
+        s.M[j] = s.M_new[j]
+    if terminal:
+        s.trace.fill(0.0)
+        s.counters[1] += 1
+    s.counters[0] += 1
+
+
+@kernel
+def act_kernel(c: Params, s: State, rng: np.random.Generator) -> int:
+    """Choose an action in the current state; returns the chosen agent (-1: continuous)."""
+    actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
+    actor.action_probabilities(s.M, s.rho, s.P)
+    for k in range(s.P.shape[0]):
+        s.sigma[k] = exploration.noise_width(c.noise_kind, s.p_old[k], s.P[k], c.sigma0)
+        z = rng.standard_normal() if c.noise_kind != exploration.NOISE_NONE else 0.0
+        s.eta[k] = exploration.noise(s.sigma[k], z, c.noise_scale, c.noise_clip)
+    uniform = rng.random() if c.selection == selection.ARGMAX_THRESHOLD else 0.0
+    chosen = selection.select_action(
+        c.selection, s.P, s.eta, c.behaviours, c.gain, c.limit, c.epsilon,
+        c.threshold, c.low, c.high, uniform, s.u,
+    )  # fmt: skip
+    s.counters[2] = chosen
+    return chosen
+
+
+@kernel
+def step_kernel(
+    c: Params,
+    s: State,
+    raw: NDArray[np.float64],
+    r: NDArray[np.float64],
+    terminal: bool,
+    rng: np.random.Generator,
+) -> int:
+    """:func:`observe_kernel` then :func:`act_kernel` in one call (one pass of Table 5.1)."""
+    observe_kernel(c, s, raw, r, terminal)
+    return act_kernel(c, s, rng)
+
+
+def make_params(cfg: LearnerConfig) -> Params:
+    """The kernels' form of a configuration."""
+    mfs = [(i, mf) for i, inp in enumerate(cfg.inputs) for mf in inp.mfs]
+    inf = float("inf")
+    w_lo, w_hi = cfg.actor.clamp or (-inf, inf)
+    v_lo, v_hi = cfg.critic.clamp or (-inf, inf)
+    sel = cfg.selection
+    behaviours = (
+        np.array(sel.behaviours, dtype=np.float64)
+        if sel.behaviours
+        else np.zeros((len(cfg.agents), 1))
+    )
+    return Params(
+        scales=np.array([inp.scale for inp in cfg.inputs], dtype=np.float64),
+        mf_input=np.array([i for i, _ in mfs], dtype=np.int64),
+        centres=np.array([mf.centre for _, mf in mfs], dtype=np.float64),
+        sigmas=np.array([mf.sigma for _, mf in mfs], dtype=np.float64),
+        shapes=np.array([fuzzy.SHAPES[mf.shape] for _, mf in mfs], dtype=np.int64),
+        rules=fuzzy.rule_grid([len(inp.mfs) for inp in cfg.inputs]),
+        tnorm=fuzzy.TNORMS[cfg.firing.tnorm],
+        floor=cfg.firing.floor,
+        normalise_basis=cfg.firing.normalise,
+        s_kind=actor.S_FUNCTIONS[cfg.actor.s_function],
+        normalise_rho=cfg.actor.normalise_rho,
+        gradient=actor.GRADIENTS[cfg.actor.gradient],
+        trace_b=cfg.actor.trace == "appendix_b",
+        alpha=cfg.actor.alpha,
+        w_lo=w_lo,
+        w_hi=w_hi,
+        rho_guard=cfg.actor.rho_guard,
+        noise_credit=cfg.actor.action_credit == "noise",
+        beta=cfg.critic.beta,
+        gamma=cfg.critic.gamma,
+        critic_sign=critic.PRINTED if cfg.critic.direction == "printed" else critic.TD,
+        td_form=critic.TD_FORMS[cfg.critic.td_form],
+        v_lo=v_lo,
+        v_hi=v_hi,
+        terminal_code=cfg.critic.terminal == "code",
+        credit_previous=cfg.credit.state == "previous",
+        rule_trace=cfg.credit.rule_trace,
+        noise_kind=exploration.NOISE_WIDTHS[cfg.exploration.width],
+        noise_scale=cfg.exploration.scale,
+        noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,
+        sigma0=cfg.exploration.sigma0,
+        selection=selection.SELECTIONS[sel.kind],
+        behaviours=behaviours,
+        gain=sel.gain,
+        limit=sel.limit if sel.limit is not None else inf,
+        epsilon=sel.epsilon,
+        threshold=sel.threshold,
+        low=sel.low,
+        high=sel.high,
+    )
+
+
+def make_state(cfg: LearnerConfig) -> State:
+    """A fresh state: weights at ``actor.init`` and 0, every rule firing equally."""
+    J, K, n_mf = cfg.n_rules, len(cfg.agents), sum(len(i.mfs) for i in cfg.inputs)
+    zeros = np.zeros
+    return State(
+        w=np.full((J, K), cfg.actor.init), v=zeros((J, K)), g_prev=zeros((J, K)),
+        g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J),
+        x=zeros(len(cfg.inputs)), mu=zeros(n_mf), p=zeros(K), p_old=zeros(K), r=zeros(K),
+        rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K), action_credit=zeros(K),
+        u=zeros(cfg.selection.n_outputs), counters=np.zeros(3, dtype=np.int64),
+    )  # fmt: skip
+
+
+class GPFRL:
+    """A GPFRL learner built from a validated configuration.
+
+    >>> learner = GPFRL(load_config("config/khepera_avoidance.yaml"))  # doctest: +SKIP
+    >>> u = learner.reset(x0)                     # start: fuzzify x0, choose an action
+    >>> u = learner.step(x1, r=[0, 0, -1, 0])     # learn from the step's outcome, act again
+
+    ``step`` is :meth:`observe` then :meth:`act`. The arrays it exposes (``w``, ``v``, ``P``,
+    ...) are views of the live state; copy them to keep a snapshot.
+    """
+
+    def __init__(self, config: LearnerConfig | Mapping[str, Any] | str | Path) -> None:
+        self.config: LearnerConfig = (
+            config if isinstance(config, LearnerConfig) else load_config(config)
+        )
+        self.params: Params = make_params(self.config)
+        self.state: State = make_state(self.config)
+        self.rng: np.random.Generator = np.random.Generator(np.random.PCG64(self.config.seed))
+        self._r = np.zeros(self.n_agents)
+
+    # --- sizes -------------------------------------------------------------------------------
+    @property
+    def n_inputs(self) -> int:
+        return len(self.config.inputs)
+
+    @property
+    def n_rules(self) -> int:
+        return self.state.w.shape[0]
+
+    @property
+    def n_agents(self) -> int:
+        return self.state.w.shape[1]
+
+    # --- learning ----------------------------------------------------------------------------
+    def reset(self, x: ArrayLike) -> NDArray[np.float64]:
+        """Start an episode in the state with inputs ``x``; returns the first action."""
+        reset_kernel(self.params, self.state, self._inputs(x))
+        return self.act()
+
+    def observe(self, x: ArrayLike, r: ArrayLike, terminal: bool = False) -> None:
+        """Learn from the step that led to inputs ``x`` with reinforcement ``r``.
+
+        ``r`` is one number for every agent or one per agent (appendix D rewards each agent
+        from its own sensor region). ``terminal`` marks a failure or the end of an episode.
+        """
+        observe_kernel(self.params, self.state, self._inputs(x), self._reward(r), bool(terminal))
+
+    def act(self) -> NDArray[np.float64]:
+        """Choose an action in the current state; returns a copy of the action values ``u``."""
+        act_kernel(self.params, self.state, self.rng)
+        return self.state.u.copy()
+
+    def step(self, x: ArrayLike, r: ArrayLike, terminal: bool = False) -> NDArray[np.float64]:
+        """:meth:`observe` then :meth:`act`: one pass of Table 5.1's inner loop."""
+        step_kernel(
+            self.params, self.state, self._inputs(x), self._reward(r), bool(terminal), self.rng
+        )
+        return self.state.u.copy()
+
+    def exploit(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The action in state ``x`` without learning (the policy frozen; noise still applies
+        if the configuration has any)."""
+        _strengths(self.params, self.state, self._inputs(x), self.state.M)
+        return self.act()
+
+    # --- views -------------------------------------------------------------------------------
+    @property
+    def w(self) -> NDArray[np.float64]:
+        return self.state.w
+
+    @property
+    def v(self) -> NDArray[np.float64]:
+        return self.state.v
+
+    @property
+    def M(self) -> NDArray[np.float64]:
+        return self.state.M
+
+    @property
+    def P(self) -> NDArray[np.float64]:
+        return self.state.P
+
+    @property
+    def rbar(self) -> NDArray[np.float64]:
+        return self.state.rbar
+
+    @property
+    def chosen(self) -> int:
+        """The agent chosen by the last action (-1 for continuous selections)."""
+        return int(self.state.counters[2])
+
+    @property
+    def steps(self) -> int:
+        return int(self.state.counters[0])
+
+    def rule_probabilities(self) -> NDArray[np.float64]:
+        """rho_jk of every rule and agent (eq. 5.2/5.3 as configured): the learned table."""
+        rho = np.empty_like(self.state.w)
+        actor.success_probabilities(
+            self.state.w, self.params.s_kind, self.params.normalise_rho, rho
+        )
+        return rho
+
+    # --- persistence -------------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write configuration, weights, state and random state to ``path`` atomically (a
+        complete old file or a complete new one, never a torn one)."""
+        path = Path(path)
+        buf = io.BytesIO()
+        arrays = {f"state_{name}": getattr(self.state, name) for name in STATE_FIELDS}
+        np.savez(
+            buf,
+            format=np.array(POLICY_FORMAT),
+            config=np.array(json.dumps(self.config.to_dict())),
+            rng=np.array(json.dumps(self.rng.bit_generator.state)),
+            **arrays,
+        )
+        atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> GPFRL:
+        """A learner exactly as :meth:`save` left it; it continues as the saved one would."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                if "format" not in data or str(data["format"]) != POLICY_FORMAT:
+                    raise PolicyFileError(f"{path}: not a GPFRL policy file ({POLICY_FORMAT})")
+                learner = cls(LearnerConfig.from_dict(json.loads(str(data["config"]))))
+                for name in STATE_FIELDS:
+                    target = getattr(learner.state, name)
+                    saved = data[f"state_{name}"]
+                    if saved.shape != target.shape:
+                        raise PolicyFileError(
+                            f"{path}: {name} has shape {saved.shape}, expected {target.shape}"
+                        )
+                    target[...] = saved
+                learner.rng.bit_generator.state = json.loads(str(data["rng"]))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            if isinstance(exc, PolicyFileError):
+                raise
+            raise PolicyFileError(f"{path}: cannot load policy ({exc})") from exc
+        return learner
+
+    # --- input checks ------------------------------------------------------------------------
+    def _inputs(self, x: ArrayLike) -> NDArray[np.float64]:
+        arr = np.asarray(x, dtype=np.float64)
+        if arr.shape != (self.n_inputs,):
+            raise ValueError(f"expected {self.n_inputs} inputs, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"inputs must be finite, got {arr.tolist()}")
+        return arr
+
+    def _reward(self, r: ArrayLike) -> NDArray[np.float64]:
+        arr = np.asarray(r, dtype=np.float64)
+        if arr.shape in ((), (self.n_agents,)):
+            self._r[:] = arr
+        else:
+            raise ValueError(f"expected one reward or {self.n_agents}, got shape {arr.shape}")
+        if not np.all(np.isfinite(self._r)):
+            raise ValueError(f"rewards must be finite, got {self._r.tolist()}")
+        return self._r
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same folder, fsync, rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)

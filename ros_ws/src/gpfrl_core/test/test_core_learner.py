@@ -1,0 +1,315 @@
+"""The learner: one step against hand computation, limits, determinism, save and load, the
+shipped configurations, and the uncompiled fallback."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gpfrl_core import GPFRL, LearnerConfig, PolicyFileError, load_config
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
+E2 = math.exp(-2.0)
+
+
+def small(**sections: Any) -> dict[str, Any]:
+    """One input with far/near shoulders (two rules), one agent, nothing clamped."""
+    cfg: dict[str, Any] = {
+        "inputs": [
+            {
+                "name": "d",
+                "mfs": [
+                    {"shape": "left", "centre": 0.2, "sigma": 0.1},
+                    {"shape": "right", "centre": 0.4, "sigma": 0.1},
+                ],
+            }
+        ],
+        "agents": ["a"],
+        "actor": {"alpha": 1.0, "clamp": None},
+        "critic": {"beta": 0.5, "gamma": 0.9, "clamp": None},
+        "selection": {"kind": "bang_bang", "low": -1.0, "high": 1.0},
+    }
+    for key, value in sections.items():
+        if isinstance(value, dict) and isinstance(cfg.get(key), dict):
+            cfg[key] = {**cfg[key], **value}
+        else:
+            cfg[key] = value
+    return cfg
+
+
+def S(w: float) -> float:
+    return 1.0 / (1.0 + math.exp(-w))
+
+
+def test_one_step_of_appendix_d_by_hand() -> None:
+    learner = GPFRL(small())
+    u = learner.reset([0.2])
+    np.testing.assert_allclose(learner.M, [1.0, E2])
+    assert learner.P[0] == 0.5 and u[0] == -1.0  # 0.5 is not above the 0.5 threshold
+
+    learner.step([0.4], r=-1.0)
+    M = np.array([E2, 1.0])  # the state just observed gets the credit (appendix D)
+    assert learner.rbar[0] == pytest.approx(-1.0)  # r + gamma * 0 - 0
+    np.testing.assert_allclose(learner.w[:, 0], -1.0 * M * 2.0)  # g = (1/0.5) e^0 = 2
+    np.testing.assert_allclose(learner.v[:, 0], 0.5 * M)  # v -= beta rbar M
+    w = learner.w[:, 0]
+    assert learner.P[0] == pytest.approx((E2 * S(w[0]) + S(w[1])) / (E2 + 1.0))
+
+    learner.step([0.4], r=0.0)
+    p = float(M @ (0.5 * M))
+    assert learner.rbar[0] == pytest.approx(0.9 * p - 0.0)  # eq. 5.10 with p(t-1) = 0
+
+
+def test_credit_to_the_state_the_action_was_chosen_in() -> None:
+    learner = GPFRL(small(credit={"state": "previous"}))
+    learner.reset([0.2])
+    learner.step([0.4], r=-1.0)
+    np.testing.assert_allclose(learner.w[:, 0], -2.0 * np.array([1.0, E2]))
+
+
+def test_rule_trace_carries_credit_to_earlier_rules() -> None:
+    learner = GPFRL(small(credit={"state": "previous", "rule_trace": 0.5}, actor={"alpha": 0.0}))
+    learner.reset([0.2])
+    learner.step([0.4], r=0.0)
+    learner.step([0.4], r=-1.0)
+    np.testing.assert_allclose(learner.state.trace, 0.5 * np.array([1.0, E2]) + [E2, 1.0])
+
+
+def test_appendix_b_trace_uses_the_previous_steps_factor() -> None:
+    learner = GPFRL(small(actor={"trace": "appendix_b"}))
+    learner.reset([0.2])
+    learner.step([0.4], r=-1.0)
+    np.testing.assert_array_equal(learner.w, 0.0)  # no factor yet: the trace starts at 0
+    np.testing.assert_allclose(learner.state.g_prev[:, 0], [2.0, 2.0])
+    learner.step([0.4], r=-1.0, terminal=True)
+    assert learner.w[1, 0] < 0.0
+    np.testing.assert_array_equal(learner.state.g_prev, 0.0)  # zeroed at failure
+
+
+@pytest.mark.parametrize(("terminal", "expected"), [("code", -1.0), ("td", -1.0 - 0.5)])
+def test_terminal_step_zeroes_the_predictions(terminal: str, expected: float) -> None:
+    learner = GPFRL(small(critic={"terminal": terminal}))
+    learner.reset([0.2])
+    learner.state.p_old[:] = 0.5
+    learner.observe([0.4], r=-1.0, terminal=True)
+    assert learner.rbar[0] == pytest.approx(expected)
+    assert learner.state.p_old[0] == 0.0  # the next episode starts from no prediction
+
+
+def test_zero_firing_gives_no_probability_no_step_and_no_nan() -> None:
+    cfg = small()
+    cfg["inputs"][0]["mfs"] = [{"shape": "centre", "centre": 0.0, "sigma": 0.01}]
+    learner = GPFRL(cfg)
+    learner.reset([50.0])
+    learner.step([50.0], r=-1.0)
+    assert learner.M[0] == 0.0 and learner.P[0] == 0.0
+    np.testing.assert_array_equal(learner.w, 0.0)
+    assert np.all(np.isfinite(learner.v))
+
+
+def test_saturated_weights_keep_probabilities_in_range() -> None:
+    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner.reset([0.0, 0.0, 0.0, 0.0])
+    for _ in range(200):
+        learner.step([0.5, 0.0, 0.0, 0.0], r=[-1.0, 0.0, 0.0, 0.0])
+    assert learner.w.min() >= -5.0 and learner.w.max() <= 5.0
+    assert learner.v.min() >= -10.0 and learner.v.max() <= 10.0
+    assert np.all((learner.P > 0.0) & (learner.P < 1.0))
+    assert learner.P[0] == pytest.approx(1.0 / (1.0 + math.exp(5.0)), rel=0.05)  # forward off
+
+
+def _trajectory(learner: GPFRL, n: int, seed: int = 7) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        x = rng.uniform(0.0, 0.6, size=learner.n_inputs)
+        r = np.where(x >= 0.15, -1.0, 0.0)
+        out.append(learner.step(x, r))
+    return np.array(out)
+
+
+def _noisy_khepera(seed: int = 3) -> LearnerConfig:
+    return load_config(CONFIG_DIR / "khepera_avoidance.yaml").replace(
+        exploration={"width": "text"}, seed=seed
+    )
+
+
+def test_same_seed_same_learning_and_another_seed_another() -> None:
+    a = GPFRL(_noisy_khepera(3))
+    b = GPFRL(_noisy_khepera(3))
+    c = GPFRL(_noisy_khepera(4))
+    for learner in (a, b, c):
+        learner.reset(np.zeros(4))
+    ta, tb, tc = _trajectory(a, 100), _trajectory(b, 100), _trajectory(c, 100)
+    np.testing.assert_array_equal(ta, tb)
+    np.testing.assert_array_equal(a.w, b.w)
+    assert not np.array_equal(ta, tc)
+
+
+def test_save_and_load_continue_exactly(tmp_path: Path) -> None:
+    learner = GPFRL(_noisy_khepera())
+    learner.reset(np.zeros(4))
+    _trajectory(learner, 50, seed=1)
+    path = tmp_path / "policies" / "khepera.npz"
+    learner.save(path)
+    assert [p.name for p in path.parent.iterdir()] == ["khepera.npz"]  # no temporary left
+    expected = _trajectory(learner, 50, seed=2)
+
+    loaded = GPFRL.load(path)
+    assert loaded.config == learner.config
+    np.testing.assert_array_equal(_trajectory(loaded, 50, seed=2), expected)
+    np.testing.assert_array_equal(loaded.w, learner.w)
+
+    learner.save(path)  # overwriting replaces the file whole
+    np.testing.assert_array_equal(GPFRL.load(path).w, learner.w)
+
+
+def test_loading_what_is_not_a_policy_fails_clearly(tmp_path: Path) -> None:
+    with pytest.raises(PolicyFileError, match="cannot load"):
+        GPFRL.load(tmp_path / "missing.npz")
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a policy")
+    with pytest.raises(PolicyFileError, match=r"junk\.npz"):
+        GPFRL.load(junk)
+    other = tmp_path / "other.npz"
+    np.savez(other, a=np.zeros(3))
+    with pytest.raises(PolicyFileError, match="not a GPFRL policy"):
+        GPFRL.load(other)
+    learner = GPFRL(small())
+    good = tmp_path / "good.npz"
+    learner.save(good)
+    torn = tmp_path / "torn.npz"
+    torn.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(PolicyFileError):
+        GPFRL.load(torn)
+
+
+def test_inputs_and_rewards_are_checked() -> None:
+    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner.reset(np.zeros(4))
+    with pytest.raises(ValueError, match="expected 4 inputs"):
+        learner.step([0.1, 0.2], r=0.0)
+    with pytest.raises(ValueError, match="finite"):
+        learner.step([0.1, math.nan, 0.0, 0.0], r=0.0)
+    with pytest.raises(ValueError, match="one reward or 4"):
+        learner.step(np.zeros(4), r=[0.0, 1.0])
+    with pytest.raises(ValueError, match="finite"):
+        learner.step(np.zeros(4), r=math.inf)
+
+
+@pytest.mark.parametrize("name", ["khepera_avoidance", "cartpole"])
+def test_shipped_configurations_load(name: str) -> None:
+    cfg = load_config(CONFIG_DIR / f"{name}.yaml")
+    assert cfg.n_rules == 16
+    learner = GPFRL(cfg)
+    u = learner.reset(np.zeros(4))
+    assert u.shape == (cfg.selection.n_outputs,)
+
+
+def test_the_uncompiled_fallback_learns_identically(tmp_path: Path) -> None:
+    """On a machine without numba (a stock ROS image) the same functions run as Python."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import json, sys\n"
+        "import numpy as np\n"
+        "from gpfrl_core import GPFRL, load_config, _jit\n"
+        f"cfg = load_config({str(CONFIG_DIR / 'khepera_avoidance.yaml')!r})\n"
+        "cfg = cfg.replace(exploration={'width': 'text'}, seed=11)\n"
+        "learner = GPFRL(cfg)\n"
+        "learner.reset(np.zeros(4))\n"
+        "rng = np.random.default_rng(5)\n"
+        "for _ in range(30):\n"
+        "    x = rng.uniform(0.0, 0.6, size=4)\n"
+        "    learner.step(x, np.where(x >= 0.15, -1.0, 0.0))\n"
+        "json.dump({'jit': _jit.JIT_ENABLED, 'w': learner.w.tolist()}, sys.stdout)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    runs = {}
+    for flag in ("0", "1"):
+        out = subprocess.run(
+            [sys.executable, str(script)], env={**env, "GPFRL_NO_JIT": flag},
+            capture_output=True, text=True, check=True, timeout=120,
+        )  # fmt: skip
+        runs[flag] = json.loads(out.stdout)
+    assert runs["1"]["jit"] is False
+    np.testing.assert_allclose(runs["0"]["w"], runs["1"]["w"], rtol=1e-12, atol=1e-12)
+
+
+# --- configuration errors ----------------------------------------------------------------------
+def _with(path: str, value: Any) -> dict[str, Any]:
+    cfg = copy.deepcopy(small())
+    node: Any = cfg
+    keys = path.replace("]", "").replace("[", ".").split(".")
+    for key in keys[:-1]:
+        node = node[int(key)] if key.isdigit() else node.setdefault(key, {})
+    last = keys[-1]
+    if value is _DELETE:
+        del node[last]
+    else:
+        node[int(last) if last.isdigit() else last] = value
+    return cfg
+
+
+_DELETE = object()
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "message"),
+    [
+        ("actor.alpa", 1.0, r"actor\.alpa: unknown key"),
+        ("colour", "red", r"colour: unknown key"),
+        ("actor.alpha", "fast", r"actor\.alpha: expected a number"),
+        ("actor.alpha", True, r"actor\.alpha: expected a number"),
+        ("actor.alpha", -1.0, r"actor\.alpha: must be >= 0"),
+        ("critic.gamma", 1.5, r"critic\.gamma: must be in \[0, 1\]"),
+        ("actor.clamp", [5.0, -5.0], r"actor\.clamp: needs \[lo, hi\]"),
+        ("actor.clamp", [1.0], r"actor\.clamp: expected 2 values"),
+        ("firing.tnorm", "max", r"firing\.tnorm: 'max' is not one of product, min"),
+        ("inputs[0].mfs[1].sigma", 0.0, r"inputs\[0\]\.mfs\[1\]\.sigma: must be > 0"),
+        ("inputs[0].mfs[1].shape", "middle", r"inputs\[0\]\.mfs\[1\]\.shape"),
+        ("inputs[0].mfs", [], r"inputs\[0\]\.mfs: needs at least one"),
+        ("inputs[0].name", _DELETE, r"inputs\[0\]\.name: missing"),
+        ("selection", _DELETE, r"selection: missing"),
+        ("agents", ["a", "b"], r"selection\.kind: bang_bang needs exactly one agent"),
+        ("selection.behaviours", [[1.0, 1.0]], r"selection\.behaviours: only used by"),
+        ("seed", 1.5, r"seed: expected an integer"),
+        ("critic.beta", math.nan, r"critic\.beta: must be finite"),
+    ],
+)
+def test_configuration_errors_name_the_key(path: str, value: Any, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        LearnerConfig.from_dict(_with(path, value))
+
+
+def test_behaviour_vectors_must_match_the_agents() -> None:
+    cfg = small(agents=["a", "b"])
+    cfg["selection"] = {"kind": "behaviour_mix", "behaviours": [[1.0, 1.0]]}
+    with pytest.raises(ValueError, match=r"selection\.behaviours: needs one vector per agent"):
+        LearnerConfig.from_dict(cfg)
+
+
+def test_yaml_file_errors_name_the_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("actor: {alpha: [\n")
+    with pytest.raises(ValueError, match=r"bad\.yaml: not valid YAML"):
+        load_config(bad)
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("inputs: []\n")
+    with pytest.raises(ValueError, match=r"wrong\.yaml: .*agents: missing"):
+        load_config(wrong)
+    with pytest.raises(ValueError, match="cannot read"):
+        load_config(tmp_path / "absent.yaml")
+
+
+def test_configuration_round_trips_through_plain_data() -> None:
+    cfg = load_config(CONFIG_DIR / "cartpole.yaml")
+    assert LearnerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg

@@ -1,0 +1,1 @@
+"""Simulation for the GPFRL experiments."""

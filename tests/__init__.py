@@ -1,0 +1,1 @@
+"""Workspace-wide tests and the test infrastructure (see tests/rosfixtures.py)."""
