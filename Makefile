@@ -16,7 +16,7 @@ SRC_LIST := .cache/make/src-files
 SRC_FILES := $(shell find ros_ws/src -type f -not -path '*/test/*' -not -path '*/__pycache__/*' \
                 -not -name '*.pyc' -not -path '*.egg-info/*' 2>/dev/null | LC_ALL=C sort)
 
-.PHONY: venv build test lint demo constraints clean distclean FORCE
+.PHONY: venv build test lint demo bench constraints clean distclean FORCE
 
 venv: $(VENV_STAMP)
 
@@ -56,6 +56,11 @@ lint: $(VENV_STAMP)
 
 demo: $(BUILD_STAMP)
 	source tools/env.sh && .venv/bin/python -m gpfrl_core.demo $(ARGS)
+
+# Every benchmark with its default seed; each writes results.json and PNGs under runs/bench/.
+BENCHES ?= $(sort $(wildcard benchmarks/*.py))
+bench: $(BUILD_STAMP)
+	source tools/env.sh && for b in $(BENCHES); do .venv/bin/python "$$b" $(ARGS) || exit 1; done
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log .cache .pytest_cache .ruff_cache .hypothesis
