@@ -71,8 +71,11 @@ def kernel(func: F) -> F:
     """
     if _numba is None:
         return func
-    compiled = _numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
-    return compiled(func)  # type: ignore[no-any-return]
+    options = {"error_model": "numpy", "nogil": True, "inline": "always"}
+    try:
+        return _numba.njit(cache=True, **options)(func)  # type: ignore[no-any-return]
+    except RuntimeError:  # no file to key a cache on (an interactive or ``-c`` definition)
+        return _numba.njit(**options)(func)  # type: ignore[no-any-return]
 
 
 def python_version(func: Callable[..., Any]) -> Callable[..., Any]:

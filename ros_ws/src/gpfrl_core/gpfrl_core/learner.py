@@ -122,6 +122,13 @@ def _strengths(c: Params, s: State, raw: NDArray[np.float64], M: NDArray[np.floa
 
 
 @kernel
+def perceive_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
+    """Make the state with inputs ``raw`` the current one, without learning (for loops that
+    learn on one state and act on the next, as appendix A does, and for frozen policies)."""
+    _strengths(c, s, raw, s.M)
+
+
+@kernel
 def reset_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
     """Start an episode in the state ``raw``: p(t-1) = its prediction, traces cleared."""
     _strengths(c, s, raw, s.M)
@@ -334,10 +341,14 @@ class GPFRL:
         )
         return self.state.u.copy()
 
+    def perceive(self, x: ArrayLike) -> None:
+        """Make the state with inputs ``x`` the current one without learning."""
+        perceive_kernel(self.params, self.state, self._inputs(x))
+
     def exploit(self, x: ArrayLike) -> NDArray[np.float64]:
         """The action in state ``x`` without learning (the policy frozen; noise still applies
         if the configuration has any)."""
-        _strengths(self.params, self.state, self._inputs(x), self.state.M)
+        self.perceive(x)
         return self.act()
 
     # --- views -------------------------------------------------------------------------------

@@ -313,3 +313,16 @@ def test_yaml_file_errors_name_the_file(tmp_path: Path) -> None:
 def test_configuration_round_trips_through_plain_data() -> None:
     cfg = load_config(CONFIG_DIR / "cartpole.yaml")
     assert LearnerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+
+
+def test_a_frozen_policy_acts_without_learning() -> None:
+    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner.reset(np.zeros(4))
+    for _ in range(20):
+        learner.step([0.5, 0.0, 0.0, 0.0], r=[-1.0, 0.0, 0.0, 0.0])
+    w, v = learner.w.copy(), learner.v.copy()
+    u_near = learner.exploit([0.5, 0.0, 0.0, 0.0])
+    u_far = learner.exploit([0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(learner.w, w)
+    np.testing.assert_array_equal(learner.v, v)
+    assert u_near.sum() < u_far.sum()  # forward is switched off where the front was near

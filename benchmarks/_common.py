@@ -1,0 +1,89 @@
+"""What every benchmark shares: arguments, a progress line, results on disk.
+
+Each benchmark takes ``--seed`` and ``--out`` (its results folder), prints its parameters
+before it starts, shows a progress line while it runs, and writes ``results.json`` (its
+parameters, figures and wall time) and its PNG plots under the folder it names.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def parser(name: str, description: str, default_seed: int = 0) -> argparse.ArgumentParser:
+    """An argument parser with the shared ``--seed`` and ``--out`` options."""
+    p = argparse.ArgumentParser(prog=name, description=description)
+    p.add_argument("--seed", type=int, default=default_seed, help=f"base seed ({default_seed})")
+    p.add_argument("--out", type=Path, default=Path("runs/bench") / name,
+                   help=f"results folder (runs/bench/{name})")  # fmt: skip
+    return p
+
+
+def announce(name: str, params: dict[str, Any]) -> None:
+    """Print the benchmark's parameters, one line."""
+    print(f"{name}: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
+
+
+class Progress:
+    """A progress line ``label done/total (elapsed, eta)`` rewritten in place."""
+
+    def __init__(self, label: str, total: int) -> None:
+        self.label, self.total, self.t0 = label, max(1, total), time.perf_counter()
+        self._last = 0.0
+
+    def update(self, done: int, note: str = "") -> None:
+        now = time.perf_counter()
+        if done < self.total and now - self._last < 0.5:
+            return
+        self._last = now
+        elapsed = now - self.t0
+        eta = elapsed / done * (self.total - done) if done else 0.0
+        line = f"\r  {self.label} {done}/{self.total} ({elapsed:.0f} s, eta {eta:.0f} s) {note}"
+        sys.stdout.write(line.ljust(78))
+        sys.stdout.flush()
+        if done >= self.total:
+            sys.stdout.write("\n")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def write_results(out: Path, results: dict[str, Any]) -> Path:
+    """Write ``results.json`` under ``out`` (with the machine it ran on); returns its path."""
+    out.mkdir(parents=True, exist_ok=True)
+    results = {**results, "machine": {"python": platform.python_version(),
+                                      "cpu": platform.machine()}}  # fmt: skip
+    path = out / "results.json"
+    path.write_text(json.dumps(_jsonable(results), indent=2) + "\n")
+    return path
+
+
+def pyplot() -> Any:
+    """matplotlib's pyplot on the file-only Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
