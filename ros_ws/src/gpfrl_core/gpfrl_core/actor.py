@@ -125,20 +125,18 @@ def actor_update(
     w: NDArray[np.float64],
     alpha: float,
     rbar: NDArray[np.float64],
-    credit: NDArray[np.float64],
+    e: NDArray[np.float64],
     g: NDArray[np.float64],
-    action_credit: NDArray[np.float64],
     lo: float,
     hi: float,
 ) -> None:
-    """Appendix D's actor step, ``w_jk += alpha * rbar_k * credit_j * g_jk * action_credit_k``,
-    then ``w`` clamped to ``[lo, hi]`` (appendix D: +-5; appendix B: +-10; +-inf: none).
+    """Appendix D's actor step, ``w_jk += alpha * rbar_k * e_jk * g_jk``, then ``w`` clamped to
+    ``[lo, hi]`` (appendix D: +-5; appendix B: +-10; +-inf: none).
 
-    ``credit_j`` is the firing strength the step is credited to (M_j, or a trace of it);
-    ``action_credit_k`` is 1 as printed, or the exploration taken by agent k.
+    ``e_jk`` is the eligibility of rule j and agent k: the firing strength M_j as printed,
+    times the exploration agent k took where configured, or a decaying trace of those.
     """
     J, K = w.shape
     for j in range(J):
         for k in range(K):
-            step = alpha * rbar[k] * credit[j] * g[j, k] * action_credit[k]
-            w[j, k] = clamp(w[j, k] + step, lo, hi)
+            w[j, k] = clamp(w[j, k] + alpha * rbar[k] * e[j, k] * g[j, k], lo, hi)

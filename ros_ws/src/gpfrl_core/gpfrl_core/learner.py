@@ -92,7 +92,8 @@ class State(NamedTuple):
     rho: NDArray[np.float64]  # (J, K) success probabilities of the last action
     M: NDArray[np.float64]  # (J,) firing strengths of the current state
     M_new: NDArray[np.float64]  # (J,) scratch: strengths of the state being observed
-    trace: NDArray[np.float64]  # (J,) rules credited by the step (or their trace)
+    trace: NDArray[np.float64]  # (J,) rules credited by the step (or their trace): critic
+    e: NDArray[np.float64]  # (J, K) eligibility of each rule and agent (or its trace): actor
     x: NDArray[np.float64]  # (l,) scaled inputs
     mu: NDArray[np.float64]  # (n_mf,) membership grades
     p: NDArray[np.float64]  # (K,) prediction p_k(t)
@@ -102,7 +103,6 @@ class State(NamedTuple):
     P: NDArray[np.float64]  # (K,) action probabilities
     sigma: NDArray[np.float64]  # (K,) noise widths
     eta: NDArray[np.float64]  # (K,) noise taken
-    action_credit: NDArray[np.float64]  # (K,) scratch
     u: NDArray[np.float64]  # (n_out,) action values
     counters: NDArray[np.int64]  # [steps, terminal steps, chosen agent]
 
@@ -134,6 +134,7 @@ def reset_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
     _strengths(c, s, raw, s.M)
     critic.predictions(s.M, s.v, s.p_old)
     s.trace.fill(0.0)
+    s.e.fill(0.0)
     s.g_prev.fill(0.0)
     s.eta.fill(0.0)
 
@@ -159,13 +160,14 @@ def observe_kernel(
     credited = s.M if c.credit_previous else s.M_new
     for j in range(credited.shape[0]):
         s.trace[j] = c.rule_trace * s.trace[j] + credited[j]
+        for k in range(s.e.shape[1]):
+            taken = s.eta[k] if c.noise_credit else 1.0
+            s.e[j, k] = c.rule_trace * s.e[j, k] + credited[j] * taken
     if not c.trace_b:
         actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
         actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)
-    for k in range(s.eta.shape[0]):
-        s.action_credit[k] = s.eta[k] if c.noise_credit else 1.0
     g = s.g_prev if c.trace_b else s.g
-    actor.actor_update(s.w, c.alpha, s.rbar, s.trace, g, s.action_credit, c.w_lo, c.w_hi)
+    actor.actor_update(s.w, c.alpha, s.rbar, s.e, g, c.w_lo, c.w_hi)
     critic.critic_update(s.v, c.beta, c.critic_sign, s.rbar, s.trace, c.v_lo, c.v_hi)
     if c.trace_b:
         if terminal:
@@ -178,6 +180,7 @@ def observe_kernel(
         s.M[j] = s.M_new[j]
     if terminal:
         s.trace.fill(0.0)
+        s.e.fill(0.0)
         s.counters[1] += 1
     s.counters[0] += 1
 
@@ -275,9 +278,9 @@ def make_state(cfg: LearnerConfig) -> State:
     zeros = np.zeros
     return State(
         w=np.full((J, K), cfg.actor.init), v=zeros((J, K)), g_prev=zeros((J, K)),
-        g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J),
+        g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J), e=zeros((J, K)),
         x=zeros(len(cfg.inputs)), mu=zeros(n_mf), p=zeros(K), p_old=zeros(K), r=zeros(K),
-        rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K), action_credit=zeros(K),
+        rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K),
         u=zeros(cfg.selection.n_outputs), counters=np.zeros(3, dtype=np.int64),
     )  # fmt: skip
 

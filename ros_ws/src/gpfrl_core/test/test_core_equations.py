@@ -153,19 +153,19 @@ def test_signed_s_at_zero_weight_gives_an_infinite_factor_unless_guarded() -> No
 def test_actor_update_by_hand_and_clamped() -> None:
     w = np.zeros((2, 1))
     g = np.full((2, 1), 2.0)
-    ones = np.ones(1)
-    actor.actor_update(w, 1.0, np.array([-1.0]), np.array([1.0, 0.5]), g, ones, -5.0, 5.0)
+    e = np.array([[1.0], [0.5]])
+    actor.actor_update(w, 1.0, np.array([-1.0]), e, g, -5.0, 5.0)
     np.testing.assert_allclose(w[:, 0], [-2.0, -1.0])  # w += alpha rbar M g
-    actor.actor_update(w, 7.0, np.array([-1.0]), np.array([1.0, 0.5]), g, ones, -5.0, 5.0)
+    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0)
     np.testing.assert_allclose(w[:, 0], [-5.0, -5.0])  # appendix D's clamp
-    actor.actor_update(w, 7.0, np.array([-1.0]), np.array([1.0, 0.5]), g, ones, -5.0, 5.0)
+    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0)
     np.testing.assert_allclose(w[:, 0], [-5.0, -5.0])  # saturated weights stay at the clamp
 
 
 def test_actor_update_leaves_nan_as_the_c_code_does() -> None:
     w = np.zeros((1, 1))
     g = np.array([[INF]])
-    actor.actor_update(w, 1.0, np.array([0.0]), np.array([1.0]), g, np.ones(1), -10.0, 10.0)
+    actor.actor_update(w, 1.0, np.array([0.0]), np.ones((1, 1)), g, -10.0, 10.0)
     assert math.isnan(w[0, 0])  # 0 * inf: the NaN the notes describe, not hidden by the clamp
 
 

@@ -326,3 +326,18 @@ def test_a_frozen_policy_acts_without_learning() -> None:
     np.testing.assert_array_equal(learner.w, w)
     np.testing.assert_array_equal(learner.v, v)
     assert u_near.sum() < u_far.sum()  # forward is switched off where the front was near
+
+
+def test_exploration_credit_multiplies_the_step_by_the_noise_taken() -> None:
+    cfg = small(
+        credit={"state": "previous"},
+        actor={"action_credit": "noise"},
+        exploration={"width": "constant", "sigma0": 0.3},
+    )
+    learner = GPFRL(cfg)
+    learner.reset([0.2])
+    eta = learner.state.eta[0]
+    assert eta != 0.0
+    learner.step([0.4], r=-1.0)
+    np.testing.assert_allclose(learner.w[:, 0], -1.0 * np.array([1.0, E2]) * eta * 2.0)
+    np.testing.assert_allclose(learner.state.e[:, 0], np.array([1.0, E2]) * eta)
