@@ -103,7 +103,9 @@ class ActorConfig:
     init: float = 0.0
     #: Keep |rho| >= rho_guard in 1/rho; 0 leaves the division as the code has it.
     rho_guard: float = 0.0
-    #: none: as printed; noise: the step is multiplied by the exploration noise the agent took.
+    #: none: as printed; noise: the eligibility of each rule is multiplied by the exploration
+    #: noise eta_k the agent took (the credit of Barto et al.'s ASE), so that the step favours
+    #: the deviation that was followed by a better outcome.
     action_credit: str = field(default="none", metadata=_choices("none", "noise"))
 
     def check(self, path: str) -> None:
@@ -147,7 +149,8 @@ class CreditConfig:
     #: observed: the rules of the state just observed (every appendix: on a failure that is
     #: the reset state); previous: the rules of the state the action was chosen in.
     state: str = field(default="observed", metadata=_choices("observed", "previous"))
-    #: Decay lambda of a trace over recently fired rules, e <- lambda e + M; 0: no trace.
+    #: Decay lambda of traces over recently fired rules (Barto et al. 1983's form):
+    #: e <- lambda e + (1 - lambda) M (times the exploration taken, for the actor); 0: no trace.
     rule_trace: float = 0.0
 
     def check(self, path: str) -> None:
@@ -160,11 +163,15 @@ class ExplorationConfig:
     """The stochastic noise generator (eq. 5.7, 5.8)."""
 
     #: none: appendix D; text: eq. 5.8 on p; table_5_1: on P; appendix_a: 2 logsig(p) - 1;
-    #: appendix_b: 1 / (1 + e^(2p)); constant: sigma0.
+    #: appendix_b: 1 / (1 + e^(2p)); constant: sigma0; predicted_failure: sigma0 times the
+    #: failure the critic predicts, clip(-p, 0, 1) (exploration that fades where it is safe).
     width: str = field(
         default="none",
-        metadata=_choices("none", "text", "table_5_1", "appendix_a", "appendix_b", "constant"),
-    )
+        metadata=_choices(
+            "none", "text", "table_5_1", "appendix_a", "appendix_b", "constant",
+            "predicted_failure",
+        ),
+    )  # fmt: skip
     #: Factor on the noise (appendix B: 0.1).
     scale: float = 1.0
     #: |eta| limited to clip (appendix A: 1); null for none.

@@ -18,6 +18,7 @@ NOISE_TABLE = 2  # Table 5.1: 2 / (1 + e^(-2 P_k)) - 1
 NOISE_GRID = 3  # appendix A: 2 logsig(p_k) - 1
 NOISE_CARTPOLE = 4  # appendix B: 1 / (1 + e^(2 p_k))   (the code then divides the noise by 10)
 NOISE_CONSTANT = 5  # a fixed width sigma0
+NOISE_PREDICTED_FAILURE = 6  # sigma0 * clip(-p_k, 0, 1): wide where the critic expects failure
 
 NOISE_WIDTHS = {
     "none": NOISE_NONE,
@@ -26,6 +27,7 @@ NOISE_WIDTHS = {
     "appendix_a": NOISE_GRID,
     "appendix_b": NOISE_CARTPOLE,
     "constant": NOISE_CONSTANT,
+    "predicted_failure": NOISE_PREDICTED_FAILURE,
 }
 
 
@@ -42,6 +44,8 @@ def noise_width(kind: int, p: float, P: float, sigma0: float) -> float:
         return 1.0 / (1.0 + math.exp(2.0 * p))
     if kind == NOISE_CONSTANT:
         return sigma0
+    if kind == NOISE_PREDICTED_FAILURE:
+        return sigma0 * min(1.0, max(0.0, -p))
     return 0.0
 
 

@@ -158,11 +158,12 @@ def observe_kernel(
         s.r[k] = r[k]
     critic.internal_reinforcement(s.r, s.p, s.p_old, c.gamma, c.td_form, s.rbar)
     credited = s.M if c.credit_previous else s.M_new
+    lam = c.rule_trace
     for j in range(credited.shape[0]):
-        s.trace[j] = c.rule_trace * s.trace[j] + credited[j]
+        s.trace[j] = lam * s.trace[j] + (1.0 - lam) * credited[j]
         for k in range(s.e.shape[1]):
             taken = s.eta[k] if c.noise_credit else 1.0
-            s.e[j, k] = c.rule_trace * s.e[j, k] + credited[j] * taken
+            s.e[j, k] = lam * s.e[j, k] + (1.0 - lam) * credited[j] * taken
     if not c.trace_b:
         actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
         actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)

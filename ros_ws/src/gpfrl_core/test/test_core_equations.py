@@ -209,6 +209,11 @@ def test_noise_widths_at_zero_and_their_direction() -> None:
     assert w(exploration.NOISE_CARTPOLE, 2.0, 0, 0) < w(exploration.NOISE_CARTPOLE, 0.0, 0, 0)
     assert w(exploration.NOISE_CONSTANT, 3.0, 3.0, 0.2) == 0.2
     assert w(exploration.NOISE_NONE, 3.0, 3.0, 0.2) == 0.0
+    # fades where the critic predicts no failure, widest where it predicts certain failure
+    assert w(exploration.NOISE_PREDICTED_FAILURE, 0.0, 0.0, 0.2) == 0.0
+    assert w(exploration.NOISE_PREDICTED_FAILURE, -0.5, 0.0, 0.2) == pytest.approx(0.1)
+    assert w(exploration.NOISE_PREDICTED_FAILURE, -3.0, 0.0, 0.2) == 0.2
+    assert w(exploration.NOISE_PREDICTED_FAILURE, 0.7, 0.0, 0.2) == 0.0
 
 
 def test_noise_scale_and_clip() -> None:

@@ -81,7 +81,9 @@ def test_rule_trace_carries_credit_to_earlier_rules() -> None:
     learner.reset([0.2])
     learner.step([0.4], r=0.0)
     learner.step([0.4], r=-1.0)
-    np.testing.assert_allclose(learner.state.trace, 0.5 * np.array([1.0, E2]) + [E2, 1.0])
+    # e <- 0.5 e + 0.5 M: the reset state's rules, then the observed state's
+    expected = 0.5 * (0.5 * np.array([1.0, E2])) + 0.5 * np.array([E2, 1.0])
+    np.testing.assert_allclose(learner.state.trace, expected)
 
 
 def test_appendix_b_trace_uses_the_previous_steps_factor() -> None:
