@@ -81,7 +81,8 @@ def action_probabilities(
     for k in range(K):
         acc = 0.0
         for j in range(J):
-            acc += M[j] * rho[j, k]
+            if M[j] != 0.0:  # a rule that does not fire contributes nothing, even a NaN rho
+                acc += M[j] * rho[j, k]
         P[k] = acc / total if total > 0.0 else 0.0
 
 

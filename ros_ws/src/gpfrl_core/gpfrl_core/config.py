@@ -133,6 +133,9 @@ class CriticConfig:
     #: On a terminal step: code zeroes both predictions, so rbar = r (appendix B);
     #: td zeroes the terminal prediction only, so rbar = r - p(t-1).
     terminal: str = field(default="code", metadata=_choices("code", "td"))
+    #: p(t-1) at the start of an episode: prediction = the start state's (appendix B, TD);
+    #: zero (appendix A).
+    start: str = field(default="prediction", metadata=_choices("prediction", "zero"))
 
     def check(self, path: str) -> None:
         if self.beta < 0.0:

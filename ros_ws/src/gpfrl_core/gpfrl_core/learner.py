@@ -66,6 +66,7 @@ class Params(NamedTuple):
     v_lo: float
     v_hi: float
     terminal_code: bool
+    start_zero: bool
     credit_previous: bool
     rule_trace: float
     noise_kind: int
@@ -130,9 +131,11 @@ def perceive_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
 
 @kernel
 def reset_kernel(c: Params, s: State, raw: NDArray[np.float64]) -> None:
-    """Start an episode in the state ``raw``: p(t-1) = its prediction, traces cleared."""
+    """Start an episode in the state ``raw``: p(t-1) = its prediction (or 0), traces cleared."""
     _strengths(c, s, raw, s.M)
     critic.predictions(s.M, s.v, s.p_old)
+    if c.start_zero:
+        s.p_old.fill(0.0)
     s.trace.fill(0.0)
     s.e.fill(0.0)
     s.g_prev.fill(0.0)
@@ -256,6 +259,7 @@ def make_params(cfg: LearnerConfig) -> Params:
         v_lo=v_lo,
         v_hi=v_hi,
         terminal_code=cfg.critic.terminal == "code",
+        start_zero=cfg.critic.start == "zero",
         credit_previous=cfg.credit.state == "previous",
         rule_trace=cfg.credit.rule_trace,
         noise_kind=exploration.NOISE_WIDTHS[cfg.exploration.width],
@@ -279,9 +283,9 @@ def make_state(cfg: LearnerConfig) -> State:
     zeros = np.zeros
     return State(
         w=np.full((J, K), cfg.actor.init), v=zeros((J, K)), g_prev=zeros((J, K)),
-        g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J), e=zeros((J, K)),
-        x=zeros(len(cfg.inputs)), mu=zeros(n_mf), p=zeros(K), p_old=zeros(K), r=zeros(K),
-        rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K),
+        g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J),
+        e=zeros((J, K)), x=zeros(len(cfg.inputs)), mu=zeros(n_mf), p=zeros(K), p_old=zeros(K),
+        r=zeros(K), rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K),
         u=zeros(cfg.selection.n_outputs), counters=np.zeros(3, dtype=np.int64),
     )  # fmt: skip
 

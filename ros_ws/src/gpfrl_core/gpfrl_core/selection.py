@@ -42,7 +42,8 @@ def select_action(
     uniform: float,
     u: NDArray[np.float64],
 ) -> int:
-    """Apply selection ``kind`` to ``P + eta``; ``uniform`` is a U[0, 1) draw for random picks.
+    """Apply selection ``kind`` to ``P + eta``; ``uniform`` is a U[0, 1) draw for random picks
+    (also used when every candidate is NaN).
 
     ``behaviours`` (shape ``(K, n_out)``) holds the behaviour vectors A_k of ``BEHAVIOUR_MIX``;
     for the discrete selections ``u[0]`` receives the chosen index.
@@ -61,17 +62,20 @@ def select_action(
     if kind == BANG_BANG:
         u[0] = high if P[0] + eta[0] > threshold else low
         return -1
-    best = 0
-    n_best = 1
-    for k in range(1, K):
+    best = -1
+    n_best = 0
+    for k in range(K):
         c = P[k] + eta[k]
-        b = P[best] + eta[best]
-        if c > b:
+        if c != c:  # NaN is never a maximum (as MATLAB's max skips it)
+            continue
+        if best < 0 or c > P[best] + eta[best]:
             best = k
             n_best = 1
-        elif c == b:
+        elif c == P[best] + eta[best]:
             n_best += 1
-    if kind == ARGMAX_THRESHOLD and (n_best > 1 or P[best] + eta[best] < epsilon):
+    if best < 0 or (
+        kind == ARGMAX_THRESHOLD and (n_best > 1 or P[best] + eta[best] < epsilon)
+    ):
         best = min(int(uniform * K), K - 1)
     u[0] = best
     return best

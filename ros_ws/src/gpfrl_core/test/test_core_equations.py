@@ -108,6 +108,9 @@ def test_action_probabilities_eq_5_4() -> None:
     # no rule fires: no probability, and no NaN
     actor.action_probabilities(np.zeros(2), rho, P)
     np.testing.assert_array_equal(P, [0.0, 0.0])
+    # a rule that does not fire adds nothing, even a broken (NaN) one
+    actor.action_probabilities(np.array([0.0, 2.0]), np.array([[math.nan], [0.3]]), P[:1])
+    assert P[0] == pytest.approx(0.3)
 
 
 # --- actor step factors and update ------------------------------------------------------------
@@ -249,6 +252,13 @@ def test_argmax_threshold_of_appendix_a_picks_at_random_on_ties_or_below_epsilon
     assert _select(A, [0.5, 0.5, 0.4, 0.1], epsilon=0.01, uniform=0.9)[0] == 3  # tie
     assert _select(A, [0.5, 0.5, 0.4, 0.1], epsilon=0.01, uniform=0.3)[0] == 1
     assert _select(A, [0.001, 0.0, 0.0, 0.0], epsilon=0.01, uniform=0.6)[0] == 2  # below eps
+
+
+def test_argmax_skips_nan_as_matlab_max_does() -> None:
+    nan = math.nan
+    assert _select(selection.ARGMAX, [nan, 0.2, 0.5, 0.4])[0] == 2
+    assert _select(selection.ARGMAX_THRESHOLD, [nan, 0.2, 0.5], epsilon=0.01)[0] == 2
+    assert _select(selection.ARGMAX_THRESHOLD, [nan, nan], uniform=0.7)[0] == 1  # all NaN
 
 
 def test_behaviour_mix_of_appendix_d() -> None:

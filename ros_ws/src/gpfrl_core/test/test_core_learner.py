@@ -107,6 +107,14 @@ def test_terminal_step_zeroes_the_predictions(terminal: str, expected: float) ->
     assert learner.state.p_old[0] == 0.0  # the next episode starts from no prediction
 
 
+@pytest.mark.parametrize(("start", "expected"), [("prediction", 0.5 * (1.0 + E2)), ("zero", 0.0)])
+def test_episode_start_prediction(start: str, expected: float) -> None:
+    learner = GPFRL(small(critic={"start": start}))
+    learner.state.v[:] = 0.5
+    learner.reset([0.2])
+    assert learner.state.p_old[0] == pytest.approx(expected)
+
+
 def test_zero_firing_gives_no_probability_no_step_and_no_nan() -> None:
     cfg = small()
     cfg["inputs"][0]["mfs"] = [{"shape": "centre", "centre": 0.0, "sigma": 0.01}]
