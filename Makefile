@@ -58,9 +58,13 @@ demo: $(BUILD_STAMP)
 	source tools/env.sh && .venv/bin/python -m gpfrl_core.demo $(ARGS)
 
 # Every benchmark with its default seed; each writes results.json and PNGs under runs/bench/.
-BENCHES ?= $(sort $(wildcard benchmarks/*.py))
 bench: $(BUILD_STAMP)
-	source tools/env.sh && for b in $(BENCHES); do .venv/bin/python "$$b" $(ARGS) || exit 1; done
+	source tools/env.sh && \
+	  python benchmarks/core_step.py && \
+	  python benchmarks/cartpole.py --all && \
+	  python benchmarks/ahc_cartpole.py && \
+	  python benchmarks/dc_motor.py && \
+	  python benchmarks/gridworld.py
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log .cache .pytest_cache .ruff_cache .hypothesis

@@ -330,15 +330,19 @@ def readings(args: Any) -> list[dict[str, Any]]:
     grid = list(product((RAD, DEG), (0.05, 0.5), ("min", "product"),
                         ("appendix_b", "table_5_1", "text")))  # fmt: skip
     jobs = [(n, g) for n in ("printed_degrees", "guarded") for g in grid]
-    jobs += [(n, g) for n in ("improved",) for g in grid if g[3] == "appendix_b"]
+    # the improved variant keeps its own exploration: its readings are units, centres, T-norm
+    jobs += [("improved", (*g[:3], None)) for g in grid if g[3] == "appendix_b"]
     for name, (unit, centre, tnorm, noise) in jobs:
-        label = f"{name} {'deg' if unit == DEG else 'rad'} thd={centre} {tnorm} {noise}"
+        label = f"{name} {'deg' if unit == DEG else 'rad'} thd={centre} {tnorm} {noise or ''}"
         runs = args.reading_runs if name != "improved" else max(1, args.reading_runs // 2)
+        reading = {"theta_unit": unit, "thetadot_centre": centre, "tnorm": tnorm}
+        if noise is not None:
+            reading["noise"] = noise
         s = protocol(VARIANTS[name], runs, args.seed + 5000, args.max_trials, args.max_steps,
-                     label, theta_unit=unit, thetadot_centre=centre, tnorm=tnorm,
-                     noise=noise)  # fmt: skip
+                     label, **reading)  # fmt: skip
         out.append({"variant": name, "theta_unit": "deg" if unit == DEG else "rad",
-                    "thetadot_centre": centre, "tnorm": tnorm, "noise": noise,
+                    "thetadot_centre": centre, "tnorm": tnorm,
+                    "noise": noise or "predicted_failure",
                     **{k: s[k] for k in ("runs", "mean_trials", "failed_runs",
                                          "diverged_runs")}})  # fmt: skip
     return out
