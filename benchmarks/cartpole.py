@@ -15,7 +15,8 @@ Variants (``--variant``, or ``--all`` for every variant, the readings and the sw
 * ``printed_degrees``: the same in degrees with Table 6.6's theta_dot centres +-0.5 (the
   shipped ``config/cartpole.yaml``).
 * ``guarded``: ``printed_degrees`` with 1/rho kept finite (|rho| >= 1e-3).
-* ``improved`` (the default): GPFRL made to learn from scratch with named changes: the
+* ``improved`` (the default; ``config/cartpole_improved.yaml``, which the learning node's
+  cart-pole task uses too): GPFRL made to learn from scratch with named changes: the
   failure credited to the state that failed (``credit.state: previous``, ``critic.terminal:
   td``), the critic stepping in the TD direction (``critic.direction: td``), a plain bounded
   actor step instead of (1/rho) e^-w (``actor.gradient: one``), eligibility traces over recent
@@ -32,6 +33,8 @@ Run: ``python benchmarks/cartpole.py [--variant NAME] [--runs 100] [--all] [--se
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
 import math
 import os
@@ -69,28 +72,30 @@ class Variant:
     credit_failed_state: bool = False
     prior: bool = False
     inputs: dict[str, Any] = field(default_factory=dict)  # theta_unit, thetadot_centre
+    config: str = "cartpole"  # the shipped learner configuration it starts from
 
-
-IMPROVED: dict[str, Any] = {
-    "actor": {"gradient": "one", "action_credit": "noise", "trace": "none", "alpha": 100.0},
-    "critic": {"direction": "td", "terminal": "td", "beta": 0.5},
-    "credit": {"state": "previous", "rule_trace": 0.8},
-    "exploration": {"width": "predicted_failure", "scale": 1.0, "sigma0": 0.3},
-}
 
 VARIANTS = {
     "printed": Variant("appendix B as printed (radians, code centres, 1/rho unguarded)", {},
                        inputs={"theta_unit": RAD, "thetadot_centre": 0.05}),
     "printed_degrees": Variant("appendix B in degrees, Table 6.6 centres, unguarded", {}),
     "guarded": Variant("appendix B in degrees with |rho| >= 1e-3", {"actor": {"rho_guard": 1e-3}}),
-    "improved": Variant("GPFRL with the named changes, from scratch", IMPROVED, True),
-    "prior": Variant("improved, from a declared prior rule table", IMPROVED, True, prior=True),
+    "improved": Variant("GPFRL with the named changes, from scratch", {}, True,
+                        config="cartpole_improved"),
+    "prior": Variant("improved, from a declared prior rule table", {}, True, prior=True,
+                     config="cartpole_improved"),
 }  # fmt: skip
+
+
+@functools.cache
+def _base_config(name: str) -> dict[str, Any]:
+    """A shipped learner configuration, read once."""
+    return load_config(shipped_config(name)).to_dict()
 
 
 def make_config(variant: Variant, seed: int, **reading: Any) -> LearnerConfig:
     """The variant's configuration, with a reading's inputs, T-norm or noise if given."""
-    cfg = load_config(shipped_config("cartpole")).to_dict()
+    cfg = copy.deepcopy(_base_config(variant.config))
     opts = {**variant.inputs, **reading}
     unit = opts.get("theta_unit", DEG)
     centre = opts.get("thetadot_centre", 0.5)
@@ -101,7 +106,7 @@ def make_config(variant: Variant, seed: int, **reading: Any) -> LearnerConfig:
         {"shape": "right", "centre": centre, "sigma": 0.62 * centre},
     ]
     for key, value in variant.overrides.items():
-        cfg[key] = {**cfg[key], **value}
+        cfg[key] = {**cfg.get(key, {}), **value}
     if "tnorm" in opts:
         cfg["firing"]["tnorm"] = opts["tnorm"]
     if "noise" in opts:

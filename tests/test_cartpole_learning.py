@@ -12,9 +12,8 @@ import cartpole as bench  # benchmarks/cartpole.py
 
 
 def _outcomes(alpha: float, seeds: range) -> list[str]:
-    actor = {**bench.IMPROVED["actor"], "alpha": alpha}
-    variant = bench.Variant("test", {**bench.IMPROVED, "actor": actor}, True)
-    return [bench.run_one(variant, seed, 150, 10_000)["outcome"] for seed in seeds]
+    variant = bench.VARIANTS["improved"]  # config/cartpole_improved.yaml
+    return [bench.run_one(variant, seed, 150, 10_000, alpha=alpha)["outcome"] for seed in seeds]
 
 
 def test_improved_gpfrl_learns_to_balance_and_a_frozen_actor_does_not() -> None:

@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config/tasks", glob("config/tasks/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,5 +20,5 @@ setup(
     maintainer_email="maintainers@users.noreply.gpfrlon.example",
     description="GPFRL learning library.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["gpfrl_node = gpfrl_core.node:main"]},
 )

@@ -73,9 +73,7 @@ def select_action(
             n_best = 1
         elif c == P[best] + eta[best]:
             n_best += 1
-    if best < 0 or (
-        kind == ARGMAX_THRESHOLD and (n_best > 1 or P[best] + eta[best] < epsilon)
-    ):
+    if best < 0 or (kind == ARGMAX_THRESHOLD and (n_best > 1 or P[best] + eta[best] < epsilon)):
         best = min(int(uniform * K), K - 1)
     u[0] = best
     return best

@@ -1,0 +1,301 @@
+"""The learning node: ``ros2 run gpfrl_core gpfrl_node``.
+
+It runs one task (parameter ``task``) with the GPFRL learner of that task's file (parameter
+``config``, default the shipped ``config/tasks/<task>.yaml``):
+
+* ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
+  the driver's order, sensor-data QoS) in, ``wheel_cmd`` (std_msgs/Float64MultiArray [left,
+  right] in m/s, reliable) out, one command per reading;
+* ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``) in,
+  ``cartpole/force`` (std_msgs/Float64, N) out;
+* ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``) and
+  ``dc_motor/reference`` (std_msgs/Float64, rad) in, ``dc_motor/voltage`` (std_msgs/Float64, V)
+  out.
+
+It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
+reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
+``table_period`` seconds, ``rule_table`` (rho_jk with its layout). The policy is loaded from
+``policy_file`` at start when it exists and saved there atomically every ``save_period``
+seconds and on shutdown (SIGINT, SIGTERM).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
+
+from gpfrl_core.config import ConfigError
+from gpfrl_core.learner import GPFRL, PolicyFileError
+from gpfrl_core.tasks import (
+    TASKS,
+    CartPoleBalance,
+    KheperaAvoidance,
+    load_task_file,
+    make_task,
+    task_file_path,
+)
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def default_policy_file(task: str) -> Path:
+    """``$ROS_HOME/gpfrl/<task>_policy.npz`` (``~/.ros`` when ROS_HOME is not set)."""
+    home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
+    return home / "gpfrl" / f"{task}_policy.npz"
+
+
+def float_array(values: Any, labels: tuple[str, ...] = ()) -> Float64MultiArray:
+    """A Float64MultiArray of ``values`` with one labelled dimension per axis."""
+    arr = np.asarray(values, dtype=np.float64)
+    msg = Float64MultiArray()
+    stride = arr.size
+    for axis, size in enumerate(arr.shape):
+        label = labels[axis] if axis < len(labels) else f"dim{axis}"
+        msg.layout.dim.append(MultiArrayDimension(label=label, size=size, stride=stride))
+        stride //= max(size, 1)
+    msg.data = arr.ravel().tolist()
+    return msg
+
+
+class GpfrlNode(Node):
+    """GPFRL learning online on one task over topics."""
+
+    def __init__(self) -> None:
+        super().__init__("gpfrl_node")
+        p = self._declare
+        task = p("task", "khepera_avoidance", f"one of {', '.join(TASKS)}")
+        config = p("config", "", "task file (YAML); empty: the shipped file of the task")
+        self.learning: bool = p("learning", True, "false freezes the policy and only exploits it")
+        policy = p(
+            "policy_file", "", "learned policy (.npz); empty: $ROS_HOME/gpfrl/<task>_policy.npz"
+        )
+        self.save_period: float = p(
+            "save_period", 30.0, "seconds between saves; 0: on shutdown only"
+        )
+        seed = p("seed", -1, "learner seed; -1: the configuration's")
+        table_period = p("table_period", 1.0, "seconds between gpfrl/rule_table messages; 0: never")
+        if task not in TASKS:
+            raise ValueError(f"parameter task: {task!r} is not one of {', '.join(TASKS)}")
+        if self.save_period < 0.0 or not math.isfinite(self.save_period):
+            raise ValueError(f"parameter save_period: must be >= 0, got {self.save_period}")
+        if table_period < 0.0:
+            raise ValueError(f"parameter table_period: must be >= 0, got {table_period}")
+        try:
+            tf = load_task_file(config or task_file_path(task))
+        except ConfigError as exc:
+            raise ValueError(f"parameter config: {exc}") from exc
+        if tf.task != task:
+            raise ValueError(f"parameter config: the file is for task {tf.task!r}, not {task!r}")
+        self.task_name = task
+        self.task = make_task(tf)
+        self.policy_file = Path(policy).expanduser() if policy else default_policy_file(task)
+        learner_cfg = tf.learner if seed < 0 else tf.learner.replace(seed=seed)
+        self.learner = self._load_or_create(learner_cfg)
+        self.started = False
+        self.trial = 0
+        self.after_failure = False
+
+        self.pub_p = self.create_publisher(Float64MultiArray, "gpfrl/probabilities", 10)
+        self.pub_rbar = self.create_publisher(Float64MultiArray, "gpfrl/internal_reinforcement", 10)
+        self.pub_r = self.create_publisher(Float64MultiArray, "gpfrl/reward", 10)
+        self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
+        self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
+        self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
+        if isinstance(self.task, KheperaAvoidance):
+            self.pub_cmd = self.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
+            self.create_subscription(
+                Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
+            )
+        elif isinstance(self.task, CartPoleBalance):
+            self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
+            self.create_subscription(JointState, "cartpole/state", self.on_cartpole, RELIABLE)
+        else:
+            self.pub_cmd = self.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
+            self.reference: float | None = None
+            self.last_stamp: float | None = None
+            self.create_subscription(Float64, "dc_motor/reference", self.on_reference, RELIABLE)
+            self.create_subscription(JointState, "dc_motor/state", self.on_dc_motor, RELIABLE)
+        if self.save_period > 0.0:
+            self.create_timer(self.save_period, self.save)
+        if table_period > 0.0:
+            self.create_timer(table_period, self.publish_table)
+        self.get_logger().info(
+            f"task {task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
+            f"learning {'on' if self.learning else 'off (frozen policy)'}, "
+            f"policy {self.policy_file}"
+        )
+
+    # --- set-up ----------------------------------------------------------------------------------
+    def _declare(self, name: str, default: Any, description: str) -> Any:
+        return self.declare_parameter(
+            name, default, ParameterDescriptor(description=description)
+        ).value
+
+    def _load_or_create(self, cfg: Any) -> GPFRL:
+        if not self.policy_file.exists():
+            return GPFRL(cfg)
+        try:
+            learner = GPFRL.load(self.policy_file)
+        except PolicyFileError as exc:
+            raise ValueError(f"parameter policy_file: {exc}") from exc
+        if learner.n_inputs != len(cfg.inputs) or learner.n_agents != len(cfg.agents):
+            raise ValueError(
+                f"parameter policy_file: {self.policy_file} has {learner.n_inputs} inputs and "
+                f"{learner.n_agents} agents; the task needs {len(cfg.inputs)} and {len(cfg.agents)}"
+            )
+        if learner.config != cfg:
+            self.get_logger().warn(
+                f"{self.policy_file}: its learner configuration differs from the task file's; "
+                "using the policy's"
+            )
+        self.get_logger().info(f"loaded policy {self.policy_file} ({learner.steps} steps)")
+        return learner
+
+    # --- learning --------------------------------------------------------------------------------
+    def _learn(self, x: np.ndarray, r: Any, terminal: bool = False) -> np.ndarray:
+        """One step of the learner (or only its action when frozen); publishes the state."""
+        if not self.started:
+            self.started = True
+            u = self.learner.reset(x)
+        elif self.learning:
+            u = self.learner.step(x, r, terminal)
+        else:
+            u = self.learner.exploit(x)
+        self.pub_p.publish(float_array(self.learner.P, ("agent",)))
+        self.pub_rbar.publish(float_array(self.learner.rbar, ("agent",)))
+        self.pub_r.publish(float_array(np.broadcast_to(r, self.learner.P.shape), ("agent",)))
+        self.pub_step.publish(UInt64(data=self.learner.steps))
+        return u
+
+    def _finite(self, command: np.ndarray) -> np.ndarray:
+        """The command, or zeros (stop) if the learner produced NaN or infinity."""
+        if np.all(np.isfinite(command)):
+            return command
+        self.get_logger().error(
+            "the learner's output is not finite (its weights diverged): sending 0 instead",
+            throttle_duration_sec=5.0,
+        )
+        return np.zeros_like(command)
+
+    def on_ir(self, msg: Float32MultiArray) -> None:
+        """Khepera: regions, rewards, learn, publish the wheel command."""
+        ir = np.asarray(msg.data, dtype=np.float64)
+        if ir.size < self.task.n_sensors or not np.all(np.isfinite(ir)):
+            self.get_logger().warn(f"ignored ir/proximity with {ir.size} values or NaN")
+            return
+        x = self.task.inputs(ir)
+        u = self._learn(x, self.task.reward(x))
+        wheels = self._finite(self.task.wheel_speeds(u))
+        self.pub_cmd.publish(float_array(wheels, ("wheel",)))
+
+    def on_cartpole(self, msg: JointState) -> None:
+        """Cart-pole: learn from the new state (r = -1 and a terminal step on failure)."""
+        state = joint_values(msg, ("cart", "pole"))
+        if state is None:
+            self.get_logger().warn("ignored cartpole/state without finite cart and pole joints")
+            return
+        if self.after_failure:  # the plant has reset: a new trial
+            self.after_failure = False
+            self.trial += 1
+            self.pub_trial.publish(UInt64(data=self.trial))
+            u = self.learner.reset(state)
+        elif self.task.failed(state):
+            self._learn(state, -1.0, terminal=True)
+            self.after_failure = True
+            self.pub_cmd.publish(Float64(data=0.0))  # keeps a lock-step plant stepping
+            return
+        else:
+            u = self._learn(state, 0.0)
+        self.pub_cmd.publish(Float64(data=float(self._finite(np.array([self.task.force(u)]))[0])))
+
+    def on_reference(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):
+            self.get_logger().warn("ignored a non-finite dc_motor/reference")
+            return
+        ref = math.degrees(msg.data)
+        if self.reference is None or ref != self.reference:
+            delta = abs(ref - (self.reference if self.reference is not None else 0.0))
+            self.task.restart(ref, delta)
+            self.reference = ref
+
+    def on_dc_motor(self, msg: JointState) -> None:
+        """DC motor: error inputs, IAE/ITAE failure, learn, publish the voltage."""
+        if self.reference is None or not msg.position or not math.isfinite(msg.position[0]):
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        dt = 0.0 if self.last_stamp is None else max(0.0, stamp - self.last_stamp)
+        self.last_stamp = stamp
+        x = self.task.inputs(math.degrees(msg.position[0]), dt)
+        if self.task.failed():
+            # a failed trial: learn from it, then start the next one where the plant is (over
+            # topics the node cannot reset the plant; the indices restart for the reference)
+            self._learn(x, -1.0, terminal=True)
+            self.trial += 1
+            self.pub_trial.publish(UInt64(data=self.trial))
+            self.task.restart(self.reference, abs(self.reference))
+            u = self.learner.reset(x)
+        else:
+            u = self._learn(x, 0.0)
+        volt = self._finite(np.array([self.task.voltage(u)]))[0]
+        self.pub_cmd.publish(Float64(data=float(volt)))
+
+    # --- output ----------------------------------------------------------------------------------
+    def publish_table(self) -> None:
+        self.pub_table.publish(float_array(self.learner.rule_probabilities(), ("rule", "agent")))
+
+    def save(self) -> None:
+        try:
+            self.learner.save(self.policy_file)
+        except OSError as exc:
+            self.get_logger().error(f"cannot save the policy to {self.policy_file}: {exc}")
+
+
+def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:
+    """[position, velocity] of each named joint, in order; None if one is missing or not
+    finite."""
+    out = []
+    for name in joints:
+        if name not in msg.name:
+            return None
+        i = list(msg.name).index(name)
+        if i >= len(msg.position) or i >= len(msg.velocity):
+            return None
+        out += [msg.position[i], msg.velocity[i]]
+    arr = np.asarray(out, dtype=np.float64)
+    return arr if np.all(np.isfinite(arr)) else None
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = GpfrlNode()
+    except ValueError as exc:
+        print(f"gpfrl_node: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.save()
+        print(f"gpfrl_node: saved the policy to {node.policy_file}", file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

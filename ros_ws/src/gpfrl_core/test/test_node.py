@@ -1,0 +1,147 @@
+"""The learning node over topics: it answers readings with commands, publishes its learning
+state, keeps its policy across restarts, refuses bad parameters."""
+
+from __future__ import annotations
+
+import subprocess
+import uuid
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from tests.rosfixtures import INSTALL, wait_for, wait_for_publisher, wait_for_subscriber
+
+NODE = INSTALL / "gpfrl_core" / "lib" / "gpfrl_core" / "gpfrl_node"
+
+
+def _start(ros_process: Any, ns: str, policy: Path, *params: str) -> Any:
+    args = ["--ros-args", "-r", f"__ns:={ns}", "-p", f"policy_file:={policy}"]
+    for p in params:
+        args += ["-p", p]
+    return ros_process(str(NODE), *args, name="gpfrl_node")
+
+
+def _khepera_io(node_factory: Any, ns: str) -> tuple[Any, Any, list, list]:
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+    io = node_factory("khepera_io", namespace=ns)
+    commands: list = []
+    probabilities: list = []
+    io.create_subscription(Float64MultiArray, "wheel_cmd", commands.append, 10)
+    io.create_subscription(Float64MultiArray, "gpfrl/probabilities", probabilities.append, 10)
+    pub = io.create_publisher(Float32MultiArray, "ir/proximity", qos_profile_sensor_data)
+    wait_for_subscriber(io, f"{ns}/ir/proximity")
+    wait_for_publisher(io, f"{ns}/wheel_cmd")
+    return io, pub, commands, probabilities
+
+
+def _feed(pub: Any, commands: list, readings: list[list[float]]) -> None:
+    from std_msgs.msg import Float32MultiArray
+
+    for reading in readings:
+        before = len(commands)
+        wait_for(
+            lambda r=reading, n=before: pub.publish(Float32MultiArray(data=r)) or len(commands) > n,
+            timeout=10,
+            what="a wheel command for the reading",
+        )
+
+
+def _readings(n: int, seed: int = 0) -> list[list[float]]:
+    rng = np.random.default_rng(seed)
+    return [(rng.uniform(0, 0.6, 11) * (rng.random(11) < 0.3)).astype(float).tolist()
+            for _ in range(n)]  # fmt: skip
+
+
+def test_khepera_task_answers_each_reading_and_saves_its_policy(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from gpfrl_core import GPFRL
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    policy = tmp_path / "policy.npz"
+    node = _start(ros_process, ns, policy, "save_period:=0.0")
+    node.wait_for_output("task khepera_avoidance")
+    _, pub, commands, probabilities = _khepera_io(node_factory, ns)
+    _feed(pub, commands, _readings(20))
+    wheels = np.array([c.data for c in commands])
+    assert wheels.shape[1] == 2 and np.all(np.isfinite(wheels))
+    assert np.all(np.abs(wheels) <= 0.0833 + 1e-9)  # m/s, limited to max_wheel_speed
+    assert commands[-1].layout.dim[0].label == "wheel"
+    wait_for(lambda: probabilities, what="gpfrl/probabilities")
+    assert len(probabilities[-1].data) == 4
+
+    assert node.stop() == 0
+    learner = GPFRL.load(policy)  # written on SIGINT, complete
+    assert learner.steps >= 15  # every reading after the first is a learning step
+    assert not np.all(learner.w == 0.0)
+
+
+def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from gpfrl_core import GPFRL
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    policy = tmp_path / "policy.npz"
+    node = _start(ros_process, ns, policy)
+    _, pub, commands, _ = _khepera_io(node_factory, ns)
+    _feed(pub, commands, _readings(10, seed=1))
+    node.stop()
+    saved = GPFRL.load(policy)
+
+    frozen = _start(ros_process, f"{ns}b", policy, "learning:=false")
+    frozen.wait_for_output(f"loaded policy {policy}")
+    _, pub, commands, _ = _khepera_io(node_factory, f"{ns}b")
+    _feed(pub, commands, _readings(10, seed=2))
+    frozen.stop()
+    again = GPFRL.load(policy)
+    np.testing.assert_array_equal(again.w, saved.w)
+    np.testing.assert_array_equal(again.v, saved.v)
+
+
+def test_cartpole_task_ends_a_trial_on_failure(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, UInt64
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    _start(ros_process, ns, tmp_path / "cp.npz", "task:=cartpole")
+    io = node_factory("cartpole_io", namespace=ns)
+    forces: list = []
+    trials: list = []
+    io.create_subscription(Float64, "cartpole/force", forces.append, 10)
+    io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
+    pub = io.create_publisher(JointState, "cartpole/state", 10)
+    wait_for_subscriber(io, f"{ns}/cartpole/state")
+    wait_for_publisher(io, f"{ns}/cartpole/force")
+    upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
+    wait_for(lambda: pub.publish(upright) or forces, timeout=10, what="a force")
+    fallen = JointState(name=["cart", "pole"], position=[0.0, 0.3], velocity=[0.0, 1.0])
+    pub.publish(fallen)  # |theta| >= 12 degrees: the trial fails
+    pub.publish(upright)  # the plant's reset state: trial 1 starts
+    wait_for(lambda: trials, timeout=10, what="gpfrl/trial")
+    assert trials[-1].data == 1
+    assert all(abs(f.data) <= 10.0 for f in forces)  # N, never NaN (the printed learner's fate)
+
+
+@pytest.mark.parametrize(
+    ("param", "message"),
+    [
+        ("task:=hover", "parameter task: 'hover' is not one of"),
+        ("save_period:=-1.0", "parameter save_period: must be >= 0"),
+        ("config:=/nonexistent.yaml", "parameter config: /nonexistent.yaml: cannot read"),
+    ],
+)
+def test_bad_parameters_are_refused_naming_the_parameter(
+    ros_workspace: Path, param: str, message: str
+) -> None:
+    out = subprocess.run(
+        [str(NODE), "--ros-args", "-p", param], capture_output=True, text=True, timeout=60
+    )
+    assert out.returncode == 2
+    assert message in out.stderr
