@@ -19,5 +19,5 @@ setup(
     maintainer_email="maintainers@users.noreply.gpfrlon.example",
     description="ROS 2 driver for the Khepera III robot.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["khepera_driver = khepera_driver.node:main"]},
 )

@@ -1,0 +1,266 @@
+"""A client of the Khepera III serial protocol over pyserial (no ROS).
+
+It opens any pyserial port or URL (``/dev/rfcomm0``, ``/dev/ttyUSB0``, ``socket://host:port``,
+a pseudo-terminal) at 115200 8N1, sends one command at a time and waits for its reply at most
+``timeout`` seconds. Before each attempt it discards whatever the robot sent unasked (late
+replies, junk); a malformed reply or a timeout is retried ``retries`` times, then raised. Every
+method raises :class:`LinkTimeout`, :class:`LinkDown` or a :class:`~protocol.ProtocolError`
+and nothing else. :class:`LinkStats` counts round-trip times and errors.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Final, TypeVar
+
+import serial
+
+from khepera_driver import protocol
+from khepera_driver.protocol import (
+    Ack,
+    Firmware,
+    IrReply,
+    ProtocolError,
+    Reply,
+    WheelPositions,
+    WheelSpeeds,
+)
+
+MAX_LINE: Final = 256  # bytes: a longer line without terminator is junk, dropped
+R = TypeVar("R", bound=Reply)
+
+
+class LinkError(Exception):
+    """The serial link failed: no reply in time, or the port is gone."""
+
+
+class LinkTimeout(LinkError):
+    """No complete reply line within the request's timeout (silence or a partial line)."""
+
+
+class LinkDown(LinkError):
+    """The port cannot be opened, or it failed (vanished, closed) while in use."""
+
+
+@dataclass
+class LinkStats:
+    """Round-trip times (s) of the last ``window`` successful requests, and error counts."""
+
+    window: int = 200
+    requests: int = 0
+    replies: int = 0
+    timeouts: int = 0
+    protocol_errors: int = 0
+    retries: int = 0
+    link_downs: int = 0
+    junk_bytes: int = 0
+    rtts: deque[float] = field(default_factory=deque, repr=False)
+
+    def add_rtt(self, rtt: float) -> None:
+        self.rtts.append(rtt)
+        while len(self.rtts) > self.window:
+            self.rtts.popleft()
+
+    @property
+    def last_rtt(self) -> float:
+        return self.rtts[-1] if self.rtts else float("nan")
+
+    @property
+    def mean_rtt(self) -> float:
+        return sum(self.rtts) / len(self.rtts) if self.rtts else float("nan")
+
+    @property
+    def max_rtt(self) -> float:
+        return max(self.rtts) if self.rtts else float("nan")
+
+
+class KheperaClient:
+    """One Khepera III over a pyserial port or URL. Not thread-safe: one caller at a time."""
+
+    def __init__(
+        self,
+        port: str,
+        baud: int = 115200,
+        timeout: float = 0.25,
+        retries: int = 1,
+        stats: LinkStats | None = None,
+    ) -> None:
+        if timeout <= 0:
+            raise ValueError(f"timeout must be > 0 s, got {timeout}")
+        if retries < 0:
+            raise ValueError(f"retries must be >= 0, got {retries}")
+        self.port = port
+        self.baud = baud
+        self.timeout = timeout
+        self.retries = retries
+        self.stats = stats if stats is not None else LinkStats()
+        self._serial: Any = None
+        self._buffer = bytearray()
+
+    # --- the port ------------------------------------------------------------------------
+
+    @property
+    def is_open(self) -> bool:
+        return self._serial is not None
+
+    def open(self) -> None:
+        """Open the port (8N1, no flow control); raises :class:`LinkDown` when it cannot."""
+        self.close()
+        try:
+            self._serial = serial.serial_for_url(
+                self.port,
+                baudrate=self.baud,
+                bytesize=serial.EIGHTBITS,
+                parity=serial.PARITY_NONE,
+                stopbits=serial.STOPBITS_ONE,
+                timeout=self.timeout,
+                write_timeout=self.timeout,
+                xonxoff=False,
+                rtscts=False,
+            )
+        except (serial.SerialException, OSError, ValueError) as error:
+            self._serial = None
+            raise LinkDown(f"cannot open {self.port}: {error}") from error
+        self._buffer.clear()
+
+    def close(self) -> None:
+        """Close the port (never raises)."""
+        port, self._serial = self._serial, None
+        if port is not None:
+            with contextlib.suppress(Exception):  # a vanished device may fail even to close
+                port.close()
+
+    def __enter__(self) -> KheperaClient:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _down(self, error: BaseException) -> LinkDown:
+        self.stats.link_downs += 1
+        self.close()
+        return LinkDown(f"{self.port}: {error}")
+
+    # --- one request -----------------------------------------------------------------------
+
+    def _flush_input(self) -> None:
+        port = self._serial
+        waiting = port.in_waiting
+        if waiting:
+            self.stats.junk_bytes += waiting
+        port.reset_input_buffer()
+        if self._buffer.strip(protocol.LINE_ENDINGS):
+            self.stats.junk_bytes += len(self._buffer)
+        self._buffer.clear()
+
+    def _read_line(self, deadline: float) -> bytes:
+        """The next non-empty line (without its terminator) before ``deadline``."""
+        port = self._serial
+        while True:
+            # Split off a complete line if the buffer holds one (CR, LF or CR LF end it).
+            ends = [i for i in (self._buffer.find(b"\r"), self._buffer.find(b"\n")) if i >= 0]
+            if ends:
+                end = min(ends)
+                line = bytes(self._buffer[:end])
+                del self._buffer[: end + 1]
+                if line:
+                    return line
+                continue
+            if len(self._buffer) > MAX_LINE:
+                self.stats.junk_bytes += len(self._buffer)
+                self._buffer.clear()
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise LinkTimeout(
+                    f"{self.port}: no reply within {self.timeout:g} s"
+                    + (f" (partial line {bytes(self._buffer[:40])!r})" if self._buffer else "")
+                )
+            if port.timeout is None or port.timeout > remaining:
+                port.timeout = remaining
+            chunk = port.read(max(1, port.in_waiting))
+            self._buffer += chunk
+
+    def request(self, command: bytes, expect: str) -> Reply:
+        """Send ``command`` and return its parsed reply (letter ``expect``), retrying a
+        timeout or a malformed reply ``retries`` times after flushing the input."""
+        if self._serial is None:
+            raise LinkDown(f"{self.port} is not open")
+        error: LinkTimeout | ProtocolError | None = None
+        for attempt in range(self.retries + 1):
+            if attempt:
+                self.stats.retries += 1
+            self.stats.requests += 1
+            try:
+                self._flush_input()
+                if self._serial.timeout != self.timeout:
+                    self._serial.timeout = self.timeout
+                start = time.monotonic()
+                self._serial.write(command)
+                line = self._read_line(start + self.timeout)
+                reply = protocol.parse_reply(line, expect)
+            except LinkTimeout as timeout:
+                self.stats.timeouts += 1
+                error = timeout
+                continue
+            except ProtocolError as bad:
+                self.stats.protocol_errors += 1
+                error = bad
+                continue
+            except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
+                # pyserial reports a vanished device as SerialException or OSError (EIO), and
+                # as TypeError/AttributeError when it closed itself underneath us.
+                raise self._down(failure) from failure
+            self.stats.replies += 1
+            self.stats.add_rtt(time.monotonic() - start)
+            return reply
+        assert error is not None
+        raise error
+
+    def _typed(self, command: bytes, expect: str, kind: type[R]) -> R:
+        reply = self.request(command, expect)
+        assert isinstance(reply, kind)  # parse_reply maps the letter to its type
+        return reply
+
+    # --- the commands ----------------------------------------------------------------------
+
+    def read_ir(self) -> IrReply:
+        """``N``: the 11 proximity readings (raw) and the time stamp."""
+        return self._typed(protocol.encode_read_ir(), "n", IrReply)
+
+    def read_ambient(self) -> IrReply:
+        """``O``: the 11 ambient light readings and the time stamp."""
+        return self._typed(protocol.encode_read_ambient(), "o", IrReply)
+
+    def read_speeds(self) -> WheelSpeeds:
+        """``E``: the wheel speeds (firmware units)."""
+        return self._typed(protocol.encode_read_speed(), "e", WheelSpeeds)
+
+    def read_positions(self) -> WheelPositions:
+        """``R``: the wheel positions (encoder pulses)."""
+        return self._typed(protocol.encode_read_position(), "r", WheelPositions)
+
+    def set_speeds(self, left: int, right: int) -> None:
+        """``D,left,right`` (firmware units)."""
+        self._typed(protocol.encode_set_speed(left, right), "d", Ack)
+
+    def firmware(self) -> Firmware:
+        """``B``: the firmware version and revision."""
+        return self._typed(protocol.encode_firmware(), "b", Firmware)
+
+    def braitenberg(self, mode: int) -> None:
+        """``A,mode``: 0 Braitenberg on IR, 1 on ultrasound, 2 stop."""
+        self._typed(protocol.encode_braitenberg(mode), "a", Ack)
+
+    def stop(self) -> bool:
+        """Best effort ``D,0,0``: True when the robot acknowledged it (never raises)."""
+        if self._serial is None:
+            return False
+        try:
+            self.set_speeds(0, 0)
+        except (LinkError, ProtocolError):
+            return False
+        return True

@@ -1,0 +1,184 @@
+"""A small scripted Khepera III stand-in on a real pseudo-terminal, for tests and benchmarks.
+
+    with KheperaPeer(link=tmp_path / "rfcomm0") as peer:   # port path: str(peer.link)
+        peer.ir = [...]                                     # what ``N`` answers
+        ...
+        peer.received                                        # every command line, in order
+
+A thread answers the protocol (``N``, ``O``, ``E``, ``D``, ``B``, ``A``, ``R``) on the master
+side of a pty; the driver opens the slave (through the ``link`` symlink when one is given).
+``script`` can replace any answer with arbitrary bytes (junk, partial lines, silence);
+``vanish()`` closes the pty and removes the link (the port disappears, as ``/dev/rfcomm0``
+does when Bluetooth drops), ``reappear()`` opens a new pty under the same link. With ``baud``
+the answers are delayed by the time the command and its reply take on a real 8N1 line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import threading
+import time
+import tty
+from collections.abc import Callable
+from pathlib import Path
+
+from khepera_driver import protocol
+from khepera_driver.protocol import Command, ProtocolError
+
+#: ``script(command_line) -> bytes | None``: the bytes to send instead of the normal answer
+#: (``b""`` for silence), or None for the normal answer.
+Script = Callable[[bytes], bytes | None]
+
+
+class KheperaPeer:
+    """The robot's side of a pseudo-terminal, answering in a background thread."""
+
+    def __init__(
+        self,
+        link: Path | None = None,
+        firmware: tuple[int, int] = (3, 0),
+        baud: int | None = None,
+        latency: float = 0.0,
+    ) -> None:
+        self.link = link
+        self.firmware = firmware
+        self.baud = baud
+        self.latency = latency
+        self.ir: list[int] = [0] * 11
+        self.timestamp = 0
+        self.speeds: tuple[int, int] | None = None  # None: report the last D command
+        self.wheels = (0, 0)  # the last D command
+        self.received: list[bytes] = []  # every command line, without its terminator
+        self.script: Script | None = None
+        self.errors: list[str] = []  # commands it could not parse
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._master = -1
+        self._slave = -1
+        self.slave_name = ""
+        self._open_pty()
+        self._thread = threading.Thread(target=self._run, name="khepera-peer", daemon=True)
+        self._thread.start()
+
+    # --- the pty -------------------------------------------------------------------------
+
+    @property
+    def port(self) -> str:
+        """What the driver's ``port`` parameter should be."""
+        return str(self.link) if self.link is not None else self.slave_name
+
+    def _open_pty(self) -> None:
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo, no line discipline until the driver configures it
+        self.slave_name = os.ttyname(slave)
+        with self._lock:
+            self._master, self._slave = master, slave
+        if self.link is not None:
+            tmp = self.link.with_name(self.link.name + ".new")
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+            tmp.symlink_to(self.slave_name)
+            tmp.replace(self.link)
+
+    def vanish(self) -> None:
+        """Close the pty (the driver's reads fail) and remove the link."""
+        if self.link is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self.link.unlink()
+        with self._lock:
+            master, slave, self._master, self._slave = self._master, self._slave, -1, -1
+        for fd in (master, slave):
+            if fd >= 0:
+                os.close(fd)
+
+    def reappear(self) -> None:
+        """A new pty under the same link."""
+        self._open_pty()
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.vanish()
+
+    def __enter__(self) -> KheperaPeer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- answering -----------------------------------------------------------------------
+
+    def commands(self, letter: str) -> list[bytes]:
+        """The command lines received that start with ``letter``."""
+        with self._lock:
+            return [c for c in self.received if c[:1] == letter.encode()]
+
+    def answer(self, command: Command) -> bytes:
+        """The normal reply to a parsed command."""
+        if command.letter == "N":
+            self.timestamp += 1
+            return protocol.format_ir_reply(list(self.ir), self.timestamp)
+        if command.letter == "O":
+            return protocol.format_ir_reply([50] * 11, self.timestamp, letter="o")
+        if command.letter == "D":
+            self.wheels = (command.args[0], command.args[1])
+            return protocol.format_ack("d")
+        if command.letter == "E":
+            left, right = self.speeds if self.speeds is not None else self.wheels
+            return protocol.format_speed_reply(left, right)
+        if command.letter == "B":
+            return protocol.format_firmware_reply(*self.firmware)
+        if command.letter == "R":
+            return b"r,0,0\r\n"
+        return protocol.format_ack(command.letter)
+
+    def _respond(self, line: bytes) -> bytes:
+        with self._lock:
+            self.received.append(line)
+        script = self.script
+        if script is not None:
+            scripted = script(line)
+            if scripted is not None:
+                return scripted
+        try:
+            return self.answer(protocol.parse_command(line))
+        except ProtocolError as error:
+            self.errors.append(f"{line!r}: {error}")
+            return b"$\r\n"
+
+    def _run(self) -> None:
+        buffer = b""
+        while not self._stop.is_set():
+            master = self._master
+            if master < 0:
+                buffer = b""
+                time.sleep(0.005)
+                continue
+            try:
+                ready, _, _ = select.select([master], [], [], 0.02)
+                if not ready:
+                    continue
+                data = os.read(master, 4096)
+            except OSError:  # closed by vanish(), or nobody holds the slave side
+                time.sleep(0.005)
+                continue
+            buffer += data
+            while True:
+                ends = [i for i in (buffer.find(b"\r"), buffer.find(b"\n")) if i >= 0]
+                if not ends:
+                    break
+                end = min(ends)
+                line, buffer = buffer[:end], buffer[end + 1 :]
+                if not line:
+                    continue
+                reply = self._respond(line)
+                delay = self.latency
+                if self.baud:
+                    delay += (len(line) + 1 + len(reply)) * 10 / self.baud
+                if delay > 0:
+                    time.sleep(delay)
+                if reply:
+                    with contextlib.suppress(OSError):
+                        os.write(master, reply)
