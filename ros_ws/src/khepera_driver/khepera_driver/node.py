@@ -156,6 +156,8 @@ class KheperaDriver(Node):
         self._cycle_times: deque[float] = deque()
         self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0}
         self._last_error = ""
+        self._io = threading.Lock()  # one user of the port at a time (cycle, shutdown)
+        self._shut_down = False
 
         sensor_qos = qos_profile_sensor_data
         command_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -263,6 +265,11 @@ class KheperaDriver(Node):
         self._backoff = min(self._backoff * 2, self.settings.reconnect_max_interval)
 
     def _cycle(self) -> None:
+        with self._io:
+            if not self._shut_down:
+                self._cycle_locked()
+
+    def _cycle_locked(self) -> None:
         if not self.client.is_open:
             if time.monotonic() >= self._next_connect:
                 self._connect()
@@ -392,12 +399,14 @@ class KheperaDriver(Node):
         """Stop the timers, then the wheels (``D,0,0``), then close the port."""
         self.timer.cancel()
         self.diag_timer.cancel()
-        if self.client.is_open:
-            if self.client.stop():
-                self.get_logger().info("wheels stopped; closing the port")
-            else:
-                self.get_logger().warning("could not confirm the stop before closing the port")
-        self.client.close()
+        with self._io:
+            self._shut_down = True
+            if self.client.is_open:
+                if self.client.stop():
+                    self.get_logger().info("wheels stopped; closing the port")
+                else:
+                    self.get_logger().warning("could not confirm the stop before closing the port")
+            self.client.close()
 
 
 def main(args: list[str] | None = None) -> int:

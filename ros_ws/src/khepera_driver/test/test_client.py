@@ -1,0 +1,142 @@
+"""The pyserial client against a scripted robot on a real pseudo-terminal (and a TCP socket):
+replies, resynchronisation after junk, timeouts, a port that vanishes and comes back."""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from khepera_driver.client import KheperaClient, LinkDown, LinkTimeout
+from khepera_driver.protocol import Firmware, IrReply, ProtocolError, WheelSpeeds, WrongFieldCount
+from tests.khepera_peer import KheperaPeer
+
+IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
+
+
+@pytest.fixture
+def peer(tmp_path: Path) -> Iterator[KheperaPeer]:
+    with KheperaPeer(link=tmp_path / "rfcomm0") as robot:
+        robot.ir = list(IR)
+        yield robot
+
+
+@pytest.fixture
+def client(peer: KheperaPeer) -> Iterator[KheperaClient]:
+    with KheperaClient(peer.port, timeout=0.1, retries=1) as link:
+        yield link
+
+
+def test_requests_get_the_peers_values(peer: KheperaPeer, client: KheperaClient) -> None:
+    assert client.firmware() == Firmware(3, 0)
+    assert client.read_ir() == IrReply(tuple(IR), 1)
+    client.set_speeds(21872, -10936)
+    assert client.read_speeds() == WheelSpeeds(21872, -10936)
+    client.braitenberg(2)
+    assert peer.received == [b"B", b"N", b"D,21872,-10936", b"E", b"A,2"]
+    assert client.stats.replies == 5 and client.stats.timeouts == 0
+    assert 0 < client.stats.mean_rtt <= client.stats.max_rtt < 0.1
+
+
+def test_junk_is_flushed_and_a_bad_reply_retried(peer: KheperaPeer, client: KheperaClient) -> None:
+    answers = iter([b"\xff\x00garbage\r\nn,1,2\r\n", None])  # junk, then a short reply
+    peer.script = lambda line: next(answers, None)
+    # The first N gets the junk line: it is rejected, the input flushed, the N sent again.
+    assert client.read_ir() == IrReply(tuple(IR), 1)
+    assert client.stats.protocol_errors == 1 and client.stats.retries == 1
+    assert peer.commands("N") == [b"N", b"N"]
+
+
+def test_stale_lines_are_discarded_before_a_request(
+    peer: KheperaPeer, client: KheperaClient
+) -> None:
+    peer.script = lambda line: b"e,1,1\r\ne,2,2\r\n" if line == b"E" else None
+    client.read_speeds()  # its second line stays in the input buffer
+    time.sleep(0.05)
+    assert client.read_ir().values == tuple(IR)  # the stale 'e' line is not taken as a reply
+    assert client.stats.protocol_errors == 0 and client.stats.junk_bytes > 0
+
+
+def test_errors_once_retries_are_used_up(peer: KheperaPeer, client: KheperaClient) -> None:
+    peer.script = lambda line: b"n,1,2,3\r\n"
+    with pytest.raises(WrongFieldCount):
+        client.read_ir()
+    peer.script = lambda line: b"n,1,2,3"  # a partial line, never ended
+    start = time.monotonic()
+    with pytest.raises(LinkTimeout, match="partial line"):
+        client.read_ir()
+    assert 0.18 <= time.monotonic() - start < 0.5  # two attempts of 0.1 s each
+    peer.script = lambda line: b""  # silence
+    with pytest.raises(LinkTimeout):
+        client.read_ir()
+    assert client.stats.timeouts == 4
+    peer.script = None
+    assert client.read_ir().values == tuple(IR)  # and the link still works
+
+
+def test_a_vanished_port_is_link_down_until_it_returns(
+    peer: KheperaPeer, client: KheperaClient
+) -> None:
+    peer.vanish()
+    with pytest.raises(LinkDown):
+        client.read_ir()
+    assert not client.is_open
+    with pytest.raises(LinkDown, match="is not open"):
+        client.read_ir()
+    with pytest.raises(LinkDown, match="cannot open"):
+        client.open()
+    peer.reappear()
+    client.open()
+    assert client.read_ir().values == tuple(IR)
+    assert client.stop() and peer.wheels == (0, 0)
+
+
+def test_open_fails_cleanly_for_a_missing_port(tmp_path: Path) -> None:
+    link = KheperaClient(str(tmp_path / "nothing"))
+    with pytest.raises(LinkDown, match="cannot open"):
+        link.open()
+    assert not link.stop()  # never raises
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(answer=st.binary(max_size=120))
+def test_any_answer_gives_a_reply_or_a_link_or_protocol_error(
+    peer: KheperaPeer, client: KheperaClient, answer: bytes
+) -> None:
+    client.timeout = 0.02  # most answers are no complete line: keep the timeouts short
+    peer.script = lambda line: answer
+    with contextlib.suppress(LinkTimeout, ProtocolError):
+        client.read_ir()
+    peer.script = None
+    client.timeout = 0.5
+    assert client.read_ir().values == tuple(IR)  # resynchronised
+
+
+def test_socket_urls_work(tmp_path: Path) -> None:
+    """``socket://host:port`` (a serial-to-TCP bridge) through the same client."""
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def serve() -> None:
+        conn, _ = server.accept()
+        with conn:
+            data = b""
+            while b"\n" not in data:
+                data += conn.recv(64)
+            conn.sendall(b"b,2,7\r\n")
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    with KheperaClient(f"socket://127.0.0.1:{port}", timeout=1.0) as link:
+        assert link.firmware() == Firmware(2, 7)
+    thread.join(2)
+    server.close()

@@ -1,0 +1,347 @@
+"""The driver node against a scripted robot on a real pseudo-terminal: what it publishes, what
+reaches the robot, the watchdog, junk and silence, a port that vanishes and returns, shutdown.
+
+Most tests run the node in-process (on the fixtures' executor); those about the executable,
+its signals and exit code run ``lib/khepera_driver/khepera_driver`` as a process.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from khepera_driver import robot
+from khepera_driver.node import ParameterError, validate
+from tests.khepera_peer import KheperaPeer
+from tests.rosfixtures import wait_for, wait_for_publisher, wait_for_subscriber
+
+IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
+FAST = {"rate_hz": 50.0, "request_timeout": 0.05}
+
+
+@pytest.fixture
+def peer(tmp_path: Path) -> Iterator[KheperaPeer]:
+    with KheperaPeer(link=tmp_path / "rfcomm0") as robot_:
+        robot_.ir = list(IR)
+        yield robot_
+
+
+@pytest.fixture
+def start_driver(node_factory: Any, peer: KheperaPeer) -> Iterator[Callable[..., Any]]:
+    """``start_driver(**parameters)``: the driver node in-process, on ``peer``'s port."""
+    from rclpy.parameter import Parameter
+
+    from khepera_driver.node import KheperaDriver
+
+    started: list[Any] = []
+
+    def start(**params: Any) -> Any:
+        values = {"port": peer.port, **FAST, **params}
+        node = KheperaDriver(
+            context=node_factory.context,
+            parameter_overrides=[Parameter(k, value=v) for k, v in values.items()],
+        )
+        started.append(node)
+        node_factory.nodes.append(node)  # destroyed by the fixture
+        node_factory.executor.add_node(node)
+        return node
+
+    yield start
+    for node in started:
+        node.shutdown()
+
+
+class Listener:
+    """Everything the driver publishes, received by a node of the test's own."""
+
+    def __init__(self, node: Any) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import Range
+        from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+        self.node = node
+        self.proximity: list[Any] = []
+        self.speeds: list[Any] = []
+        self.ranges: dict[str, list[Any]] = {name: [] for name in robot.IR_NAMES}
+        self.diagnostics: list[dict[str, str]] = []
+        sensor = qos_profile_sensor_data
+        node.create_subscription(Float32MultiArray, "ir/proximity", self.proximity.append, sensor)
+        node.create_subscription(Float64MultiArray, "wheel_speed", self.speeds.append, sensor)
+        for name in robot.IR_NAMES:
+            node.create_subscription(Range, f"ir/{name}", self.ranges[name].append, sensor)
+        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
+
+    def _on_diagnostics(self, msg: Any) -> None:
+        for status in msg.status:
+            if status.name == "khepera_driver: serial link":
+                level = status.level[0] if isinstance(status.level, bytes) else status.level
+                values = {kv.key: kv.value for kv in status.values}
+                self.diagnostics.append({"level": str(level), **values})
+
+    def wait_proximity(self, values: list[int], timeout: float = 10.0) -> Any:
+        """The first proximity message (after the ones seen so far) with ``values`` / 4000."""
+        start = len(self.proximity)
+        want = [min(1.0, v / 4000.0) for v in values]
+
+        def seen() -> Any:
+            for msg in self.proximity[start:]:
+                if list(msg.data) == pytest.approx(want, rel=1e-6):
+                    return msg
+            return None
+
+        return wait_for(seen, timeout, what=f"ir/proximity {values}")
+
+
+@pytest.fixture
+def listener(node_factory: Any) -> Listener:
+    return Listener(node_factory("listener"))
+
+
+@pytest.fixture
+def commander(node_factory: Any) -> Any:
+    from geometry_msgs.msg import Twist
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64MultiArray
+
+    node = node_factory("commander")
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    node.wheel_cmd = node.create_publisher(Float64MultiArray, "wheel_cmd", qos)
+    node.cmd_vel = node.create_publisher(Twist, "cmd_vel", qos)
+    return node
+
+
+def wheel_cmd(left: float, right: float) -> Any:
+    from std_msgs.msg import Float64MultiArray
+
+    return Float64MultiArray(data=[left, right])
+
+
+def command_until(commander: Any, msg: Any, predicate: Callable[[], Any], what: str) -> Any:
+    """Publish ``msg`` on wheel_cmd (or cmd_vel for a Twist) until ``predicate`` holds."""
+    publisher = commander.wheel_cmd if hasattr(msg, "data") else commander.cmd_vel
+    wait_for_subscriber(commander, publisher.topic_name)
+    return wait_for(lambda: publisher.publish(msg) or predicate(), 10.0, 0.02, what)
+
+
+# --- what the node publishes ----------------------------------------------------------------
+
+
+def test_published_values_match_the_peers_lines(start_driver, peer, listener) -> None:
+    peer.speeds = (21872, -10936)  # firmware 3: 0.1 and -0.05 m/s
+    start_driver()
+    wait_for_publisher(listener.node, "ir/proximity")
+    msg = listener.wait_proximity(IR)
+    assert [d.label for d in msg.layout.dim] == [",".join(robot.IR_NAMES)]
+    assert msg.layout.dim[0].size == 11
+    assert msg.data[5] == 1.0  # 4095 / 4000, clamped
+
+    wait_for(lambda: all(listener.ranges.values()), what="a Range on every ir/<sensor>")
+    for name, raw in zip(robot.IR_NAMES, IR, strict=True):
+        r = listener.ranges[name][-1]
+        assert r.header.frame_id == f"ir_{name}"
+        assert r.radiation_type == r.INFRARED
+        assert (r.min_range, r.max_range) == pytest.approx((0.0, 0.15))
+        assert r.field_of_view == pytest.approx(math.radians(30))
+        expected = robot.ir_distance(raw)
+        if math.isinf(expected):
+            assert math.isinf(r.range) and r.range > 0, name
+        else:
+            assert r.range == pytest.approx(expected, rel=1e-6), name
+    assert math.isinf(listener.ranges["left_90"][-1].range)  # 10: nothing seen
+    assert listener.ranges["right_45"][-1].range == pytest.approx(0.0)  # 4095: touching
+    assert listener.ranges["front_left"][-1].range == pytest.approx(0.0495, abs=1e-6)  # 420
+
+    wait_for(lambda: listener.speeds, what="wheel_speed")
+    assert list(listener.speeds[-1].data) == pytest.approx([0.1, -0.05])
+    assert [d.label for d in listener.speeds[-1].layout.dim] == ["left,right"]
+
+    # The next reading is published as it comes.
+    peer.ir = [100] * 11
+    listener.wait_proximity([100] * 11)
+
+
+def test_diagnostics_report_the_link(start_driver, listener) -> None:
+    start_driver(rate_hz=20.0)
+    wait_for(
+        lambda: [d for d in listener.diagnostics if float(d["loop rate (Hz)"]) > 0],
+        what="diagnostics with a loop rate",
+    )
+    d = listener.diagnostics[-1]
+    assert d["connected"] == "true" and d["firmware"] == "3.0"
+    assert d["speed units per mm/s"] == "218.72"
+    assert 10.0 < float(d["loop rate (Hz)"]) < 25.0
+    assert 0.0 < float(d["round trip mean (ms)"]) <= float(d["round trip max (ms)"]) < 50.0
+    assert d["timeouts"] == "0" and d["protocol errors"] == "0"
+
+
+# --- what reaches the robot -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("firmware", "params", "expected"),
+    [
+        ((3, 0), {}, (21872, -13123)),  # 218.72 units per mm/s
+        ((2, 7), {}, (14401, -8641)),  # 144.01
+        ((3, 0), {"speed_factor": 100.0}, (10000, -6000)),  # the parameter wins
+    ],
+)
+def test_wheel_commands_reach_the_peer_in_firmware_units(
+    start_driver, peer, commander, firmware, params, expected
+) -> None:
+    peer.firmware = firmware
+    start_driver(**params)
+    wait_for(lambda: peer.commands("D"), what="a first D")
+    assert peer.commands("D")[0] == b"D,0,0"  # stopped until a command arrives
+    command_until(commander, wheel_cmd(0.1, -0.06), lambda: peer.wheels == expected, f"{expected}")
+    assert f"D,{expected[0]},{expected[1]}".encode() in peer.received
+
+
+def test_cmd_vel_clamping_and_refused_commands(start_driver, peer, commander) -> None:
+    from geometry_msgs.msg import Twist
+    from std_msgs.msg import Float64MultiArray
+
+    node = start_driver(command_timeout=5.0)
+    twist = Twist()
+    twist.linear.x, twist.angular.z = 0.1, 0.5  # wheels 0.1 -+ 0.5 * 0.08841 / 2
+    command_until(commander, twist, lambda: peer.wheels == (17038, 26706), "cmd_vel")
+    command_until(commander, wheel_cmd(1.0, -1.0), lambda: peer.wheels == (43744, -43744), "clamp")
+    for bad in ([math.nan, 0.1], [0.1, math.inf], [0.1]):
+        commander.wheel_cmd.publish(Float64MultiArray(data=bad))
+    wait_for(lambda: node.counts["rejected_commands"] == 3, what="three refused commands")
+    time.sleep(0.1)  # a few cycles: the refused commands must not have reached the robot
+    assert peer.wheels == (43744, -43744)
+
+
+def test_watchdog_stops_the_wheels(start_driver, peer, commander) -> None:
+    node = start_driver(command_timeout=0.3)
+    wait_for_subscriber(commander, "wheel_cmd")
+    commander.wheel_cmd.publish(wheel_cmd(0.05, 0.05))
+    sent = time.monotonic()
+    wait_for(lambda: peer.wheels == (10936, 10936), what="the command at the robot")
+    wait_for(lambda: peer.wheels == (0, 0), timeout=2.0, what="the watchdog's stop")
+    elapsed = time.monotonic() - sent
+    assert 0.25 < elapsed < 1.0, elapsed
+    assert node.counts["watchdog_stops"] == 1
+
+
+# --- link faults ----------------------------------------------------------------------------
+
+
+def test_junk_partial_lines_and_silence_are_survived(start_driver, peer, listener) -> None:
+    node = start_driver()
+    listener.wait_proximity(IR)
+    junk = [
+        b"\xff\xfe\x00junk\r\n",  # garbage
+        b"n,1,2\r\n",  # too few fields
+        b"e,1,2\r\n",  # the wrong letter
+        b"n,5000" + b",1" * 11 + b"\r\n",  # out of range
+        b"n,1,2,3",  # a partial line: times out
+        b"",  # silence
+        b"n,x" + b",1" * 11 + b"\r\n",  # not a number
+    ]
+    bad = iter(junk * 3)
+    peer.script = lambda line: next(bad, None) if line == b"N" else None
+    wait_for(lambda: node.stats.timeouts >= 6 and node.stats.protocol_errors >= 12,
+             what="the junk answered")  # fmt: skip
+    peer.ir = [200] * 11
+    listener.wait_proximity([200] * 11)
+    # Nothing of the junk was ever published: every message is one of the two true readings.
+    good = ([v / 4000 for v in [min(x, 4000) for x in IR]], [0.05] * 11)
+    for msg in listener.proximity:
+        assert any(list(msg.data) == pytest.approx(g, rel=1e-6) for g in good)
+    assert node.client.is_open and node.counts["connects"] == 1
+
+    # Silence for many cycles: the port is closed and reopened (backoff), then it resumes.
+    peer.script = lambda line: b""
+    wait_for(lambda: not node.client.is_open, what="the silent link given up")
+    peer.script = None
+    peer.ir = [300] * 11
+    listener.wait_proximity([300] * 11)
+    assert node.counts["connects"] == 2 and len(peer.commands("B")) >= 2
+
+
+def test_reconnects_when_the_port_comes_back(start_driver, peer, listener) -> None:
+    node = start_driver()
+    listener.wait_proximity(IR)
+    peer.vanish()  # Bluetooth drops: /dev/rfcomm0 disappears ...
+    wait_for(lambda: any(d["connected"] == "false" for d in listener.diagnostics),
+             what="diagnostics: disconnected")  # fmt: skip
+    assert listener.diagnostics[-1]["level"] == "2"  # ERROR
+    assert int(listener.diagnostics[-1]["link failures"]) >= 1
+    peer.ir = [1234] * 11
+    peer.reappear()  # ... and comes back under the same name, a different pty behind it
+    listener.wait_proximity([1234] * 11)
+    assert node.counts["connects"] == 2
+    wait_for(lambda: listener.diagnostics[-1]["connected"] == "true", what="diagnostics: connected")
+
+
+# --- the executable: shutdown and parameters ------------------------------------------------
+
+
+def _executable(ros_workspace: Path) -> Path:
+    return ros_workspace / "khepera_driver" / "lib" / "khepera_driver" / "khepera_driver"
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_shutdown_stops_the_wheels(ros_workspace, ros_process, peer, commander, signum) -> None:
+    driver = ros_process(
+        _executable(ros_workspace), "--ros-args", "-p", f"port:={peer.port}",
+        "-p", "command_timeout:=10", "-p", "rate_hz:=50",
+    )  # fmt: skip
+    driver.wait_for_output("connected to")
+    command_until(commander, wheel_cmd(0.1, 0.1), lambda: peer.wheels == (21872, 21872), "moving")
+    if signum == signal.SIGINT:
+        assert driver.stop() == 0  # SIGINT, must exit 0
+    else:
+        os.killpg(driver.pid, signal.SIGTERM)
+        driver.stopped = True
+        assert driver.popen.wait(5.0) == 0, driver.output()
+    assert peer.wheels == (0, 0)
+    assert peer.commands("D")[-1] == b"D,0,0"
+    assert "wheels stopped; closing the port" in driver.output()
+
+
+def test_the_executable_survives_a_missing_port(ros_workspace, ros_process, tmp_path) -> None:
+    driver = ros_process(
+        _executable(ros_workspace), "--ros-args", "-p", f"port:={tmp_path / 'absent'}"
+    )
+    driver.wait_for_output("retrying")
+    time.sleep(0.5)
+    assert driver.running()
+    assert driver.stop() == 0
+
+
+@pytest.mark.parametrize(
+    ("arg", "message"),
+    [
+        ("rate_hz:=-1.0", "parameter 'rate_hz' must be finite and > 0"),
+        ("baud:=fast", "parameter 'baud'"),
+        ("speed_factor:=-2", "parameter 'speed_factor' must be finite and >= 0"),
+    ],
+)
+def test_bad_parameters_exit_naming_the_parameter(ros_workspace, ros_process, arg, message) -> None:
+    driver = ros_process(_executable(ros_workspace), "--ros-args", "-p", arg)
+    wait_for(lambda: not driver.running(), timeout=10.0, what="the driver to exit")
+    assert driver.stop(check=False) == 2
+    assert message in driver.output()
+
+
+def test_validate_names_each_bad_parameter() -> None:
+    from khepera_driver.node import PARAMETERS
+
+    good = {name: default for name, (default, _) in PARAMETERS.items()}
+    settings = validate({**good, "rate_hz": 20})  # an integer for a float is fine
+    assert settings.rate_hz == 20.0 and settings.port == "/dev/rfcomm0"
+    for name, value in [("port", ""), ("baud", 0), ("retries", -1), ("command_timeout", 0.0),
+                        ("max_wheel_speed", math.nan), ("ir_full_scale", True),
+                        ("wheel_base", -0.1), ("reconnect_max_interval", "2")]:  # fmt: skip
+        with pytest.raises(ParameterError, match=f"parameter '{name}'"):
+            validate({**good, name: value})

@@ -1,0 +1,175 @@
+"""The protocol layer: commands as the robot reads them, replies parsed or rejected with the
+specific error, and (hypothesis) no other exception for any bytes."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from khepera_driver import protocol, robot
+from khepera_driver.protocol import (
+    Ack,
+    Firmware,
+    IrReply,
+    NonNumericField,
+    ProtocolError,
+    ValueOutOfRange,
+    WheelPositions,
+    WheelSpeeds,
+    WrongFieldCount,
+    WrongReplyLetter,
+)
+
+IR_LINE = b"n,3983,10,0,420,1093,4095,7,800,12,301,302,123456"
+
+
+def test_commands_are_encoded_as_the_firmware_reads_them() -> None:
+    assert protocol.encode_read_ir() == b"N\n"
+    assert protocol.encode_read_ambient() == b"O\n"
+    assert protocol.encode_read_speed() == b"E\n"
+    assert protocol.encode_read_position() == b"R\n"
+    assert protocol.encode_firmware() == b"B\n"
+    assert protocol.encode_set_speed(12000, -48000) == b"D,12000,-48000\n"
+    assert protocol.encode_braitenberg(2) == b"A,2\n"
+
+
+def test_commands_out_of_range_are_refused() -> None:
+    with pytest.raises(ValueOutOfRange, match="left speed 48001"):
+        protocol.encode_set_speed(48001, 0)
+    with pytest.raises(ValueOutOfRange, match="right speed -48001"):
+        protocol.encode_set_speed(0, -48001)
+    with pytest.raises(TypeError):
+        protocol.encode_set_speed(1.5, 0)  # type: ignore[arg-type]
+    with pytest.raises(ValueOutOfRange):
+        protocol.encode_braitenberg(3)
+
+
+@pytest.mark.parametrize("ending", [b"", b"\n", b"\r", b"\r\n"])
+def test_ir_reply_parsed_with_any_line_ending(ending: bytes) -> None:
+    reply = protocol.parse_reply(IR_LINE + ending, "n")
+    assert reply == IrReply((3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302), 123456)
+    assert len(reply.values) == len(robot.IR_NAMES)
+
+
+def test_every_reply_type() -> None:
+    assert protocol.parse_reply(b"e,-21872,300\r\n", "e") == WheelSpeeds(-21872, 300)
+    assert protocol.parse_reply(b"r,-5,2764", "r") == WheelPositions(-5, 2764)
+    assert protocol.parse_reply(b"b,2,7", "b") == Firmware(2, 7)
+    assert protocol.parse_reply(b"d\r\n", "d") == Ack("d")
+    assert protocol.parse_reply(b"a", "A") == Ack("a")  # the command letter works as well
+    assert protocol.parse_reply(b"o,1,2,3,4,5,6,7,8,9,10,11,0") == IrReply(tuple(range(1, 12)), 0)
+    assert protocol.parse_reply(b"e, 5 ,6") == WheelSpeeds(5, 6)  # spaces around fields
+
+
+@pytest.mark.parametrize(
+    ("line", "expect", "error", "match"),
+    [
+        (b"e,1,2", "n", WrongReplyLetter, "expected reply 'n', got 'e'"),
+        (b"$", "d", WrongReplyLetter, "got '\\$'"),
+        (b"z,Protocol error", None, WrongReplyLetter, "unknown reply letter 'z'"),
+        (b"", "n", WrongReplyLetter, "got ''"),
+        (b"N,1", "n", WrongReplyLetter, "got 'N'"),
+        (b"n,1,2,3", "n", WrongFieldCount, "needs 12 fields, got 3"),
+        (IR_LINE + b",7", "n", WrongFieldCount, "got 13"),
+        (b"d,0", "d", WrongFieldCount, "needs 0 fields, got 1"),
+        (b"e,1", "e", WrongFieldCount, "got 1"),
+        (b"e,1,x", "e", NonNumericField, "field 2"),
+        (b"e,1.5,2", "e", NonNumericField, "field 1"),
+        (b"e,,2", "e", NonNumericField, "field 1"),
+        (b"e,+1,2", "e", NonNumericField, "field 1"),
+        (b"e,1,\xff", "e", NonNumericField, "field 2"),
+        (b"n,4096,0,0,0,0,0,0,0,0,0,0,0", "n", ValueOutOfRange, "field 1 = 4096"),
+        (b"n,0,0,0,0,0,0,0,0,0,0,-1,0", "n", ValueOutOfRange, "field 11 = -1"),
+        (b"n,0,0,0,0,0,0,0,0,0,0,0,-1", "n", ValueOutOfRange, "field 12"),
+        (b"e,96001,0", "e", ValueOutOfRange, "96001"),
+        (b"b,256,0", "b", ValueOutOfRange, "256"),
+        (b"e," + b"9" * 5000 + b",0", "e", ValueOutOfRange, "digits"),
+    ],
+)
+def test_malformed_replies_raise_their_specific_error(
+    line: bytes, expect: str | None, error: type[ProtocolError], match: str
+) -> None:
+    with pytest.raises(error, match=match) as raised:
+        protocol.parse_reply(line, expect)
+    assert raised.value.line == line
+
+
+# Lines that look almost like replies: a known or unknown letter, numbers and junk.
+_field = st.one_of(
+    st.integers(-(2**40), 2**40).map(str),
+    st.text(alphabet="0123456789-+ .,xe\r\n\x00\xff", max_size=8),
+)
+_near_lines = st.builds(
+    lambda letter, fields: ",".join([letter, *fields]).encode("latin-1"),
+    st.sampled_from(["n", "o", "e", "r", "b", "d", "a", "z", "$", "", "N"]),
+    st.lists(_field, max_size=14),
+)
+
+
+@given(
+    line=st.one_of(st.binary(max_size=200), _near_lines), expect=st.sampled_from([None, *"nebdaro"])
+)
+@example(line=b"\xff" * 3, expect="n")
+@example(line=b"n" + b",4095" * 11 + b",1", expect=None)
+def test_any_bytes_give_a_reply_or_a_protocol_error(line: bytes, expect: str | None) -> None:
+    try:
+        reply = protocol.parse_reply(line, expect)
+    except ProtocolError as error:
+        assert error.line == line
+        return
+    assert isinstance(reply, IrReply | WheelSpeeds | WheelPositions | Firmware | Ack)
+    if expect is not None:
+        assert type(reply) is {
+            "n": IrReply, "o": IrReply, "e": WheelSpeeds, "r": WheelPositions, "b": Firmware,
+            "d": Ack, "a": Ack,
+        }[expect]  # fmt: skip
+
+
+@given(line=st.one_of(st.binary(max_size=200), _near_lines.map(bytes.upper)))
+def test_any_bytes_give_a_command_or_a_protocol_error(line: bytes) -> None:
+    try:
+        command = protocol.parse_command(line)
+    except ProtocolError:
+        return
+    assert command.letter in "NOEDBAR"
+
+
+@given(
+    values=st.lists(st.integers(0, robot.IR_MAX_READING), min_size=11, max_size=11),
+    stamp=st.integers(0, protocol.TIMESTAMP_LIMIT),
+)
+def test_formatted_ir_replies_parse_back(values: list[int], stamp: int) -> None:
+    assert protocol.parse_reply(protocol.format_ir_reply(values, stamp), "n") == IrReply(
+        tuple(values), stamp
+    )
+
+
+@given(left=st.integers(-48000, 48000), right=st.integers(-48000, 48000))
+def test_speed_commands_parse_back_on_the_robot_side(left: int, right: int) -> None:
+    command = protocol.parse_command(protocol.encode_set_speed(left, right))
+    assert (command.letter, command.args) == ("D", (left, right))
+
+
+def test_robot_side_takes_type_prefixes() -> None:
+    assert protocol.parse_command(b"D,l20000,l-20000\r").args == (20000, -20000)
+    assert protocol.parse_command(b"A,1").args == (1,)
+    with pytest.raises(WrongFieldCount):
+        protocol.parse_command(b"D,1")
+    with pytest.raises(ValueOutOfRange):
+        protocol.parse_command(b"D,48001,0")
+
+
+def test_speed_factor_from_the_firmware_or_the_parameter() -> None:
+    assert protocol.units_per_m_s(Firmware(2, 7)) == pytest.approx(144010.0)
+    assert protocol.units_per_m_s(Firmware(3, 0)) == pytest.approx(218720.0)
+    assert protocol.units_per_m_s(Firmware(3, 0), override_per_mm_s=100.0) == 100000.0
+    assert protocol.units_per_m_s(None, override_per_mm_s=144.01) == pytest.approx(144010.0)
+    with pytest.raises(ValueError, match="no firmware version"):
+        protocol.units_per_m_s(None)
+    # The manual's figure: 20000 units are about 138.9 mm/s on the old firmware.
+    assert protocol.units_to_speed(20000, 144010.0) == pytest.approx(0.13888, abs=1e-5)
+    assert protocol.speed_to_units(0.1, 218720.0) == 21872
+    assert protocol.speed_to_units(-0.05, 218720.0) == -10936
+    assert protocol.speed_to_units(0.0834, 144010.0) == 12010  # 12010.43, rounded
+    assert protocol.speed_to_units(10.0, 218720.0) == protocol.SPEED_COMMAND_LIMIT
