@@ -292,9 +292,10 @@ def _executable(ros_workspace: Path) -> Path:
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_shutdown_stops_the_wheels(ros_workspace, ros_process, peer, commander, signum) -> None:
+    config = ros_workspace / "khepera_driver" / "share" / "khepera_driver" / "config"
     driver = ros_process(
-        _executable(ros_workspace), "--ros-args", "-p", f"port:={peer.port}",
-        "-p", "command_timeout:=10", "-p", "rate_hz:=50",
+        _executable(ros_workspace), "--ros-args", "--params-file", config / "khepera_driver.yaml",
+        "-p", f"port:={peer.port}", "-p", "command_timeout:=10", "-p", "rate_hz:=50",
     )  # fmt: skip
     driver.wait_for_output("connected to")
     command_until(commander, wheel_cmd(0.1, 0.1), lambda: peer.wheels == (21872, 21872), "moving")
@@ -345,3 +346,18 @@ def test_validate_names_each_bad_parameter() -> None:
                         ("wheel_base", -0.1), ("reconnect_max_interval", "2")]:  # fmt: skip
         with pytest.raises(ParameterError, match=f"parameter '{name}'"):
             validate({**good, name: value})
+
+
+def test_the_yaml_file_documents_every_parameter_with_its_default() -> None:
+    import yaml
+
+    from khepera_driver.node import PARAMETERS
+
+    path = Path(__file__).resolve().parents[1] / "config" / "khepera_driver.yaml"
+    text = path.read_text()
+    values = yaml.safe_load(text)["khepera_driver"]["ros__parameters"]
+    assert values == {name: default for name, (default, _) in PARAMETERS.items()}
+    lines = text.splitlines()
+    for name in PARAMETERS:  # each is preceded by a comment
+        (index,) = [i for i, line in enumerate(lines) if line.strip().startswith(f"{name}:")]
+        assert lines[index - 1].strip().startswith("#"), name

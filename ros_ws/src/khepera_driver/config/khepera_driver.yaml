@@ -1,0 +1,42 @@
+# Parameters of the khepera_driver node, with their defaults (all read-only: set them at start).
+#
+#     ros2 run khepera_driver khepera_driver --ros-args --params-file <this file>
+#     tools/ros2run khepera_driver khepera_driver --ros-args -p port:=/dev/ttyUSB0
+#
+# Numbers are SI (m, m/s, s) except where the firmware's own units are named. Floating-point
+# parameters accept integers too (rate_hz: 20).
+khepera_driver:
+  ros__parameters:
+    # Serial port or pyserial URL: /dev/rfcomm0 (Bluetooth, `rfcomm bind`), /dev/ttyUSB0
+    # (USB-serial cable), socket://host:port (a serial-to-TCP bridge), a pseudo-terminal.
+    # A symlink works, and is followed again at each reconnection.
+    port: /dev/rfcomm0
+    # Baud rate; the link is 8N1 without flow control. The Khepera III talks at 115200.
+    baud: 115200
+    # Cycles per second. Each cycle reads the IR readings (N) and the wheel speeds (E),
+    # publishes them, and sends the wheel command (D): three round trips.
+    rate_hz: 20.0
+    # Seconds without a wheel command (wheel_cmd or cmd_vel) before the wheels are stopped.
+    command_timeout: 0.5
+    # Seconds to wait for each reply before the request counts as timed out.
+    request_timeout: 0.25
+    # Times a timed-out or malformed request is sent again (after flushing the input).
+    retries: 1
+    # m/s: each wheel command is clamped to [-max_wheel_speed, max_wheel_speed].
+    # (The firmware's regulated maximum is 43000 units: 0.299 m/s before firmware 3.0,
+    # 0.197 m/s from 3.0 on; the dissertation drove at up to 12000 units, about 0.083 m/s.)
+    max_wheel_speed: 0.2
+    # Raw IR reading that ir/proximity maps to 1.0 (raw / ir_full_scale, clamped to [0, 1]);
+    # the dissertation normalises by 4000.
+    ir_full_scale: 4000.0
+    # Firmware speed units per mm/s. 0: chosen from the firmware version the B command
+    # reports (before 3.0: 144.01; 3.0 and later: 218.72).
+    speed_factor: 0.0
+    # m between the wheels, for cmd_vel: left = v - w * wheel_base / 2, right = v + w * wheel_base / 2.
+    wheel_base: 0.08841
+    # m, wheel radius (41 mm wheels); the commanded wheel angular speeds on /diagnostics.
+    wheel_radius: 0.0205
+    # Frame id of the IR sensor <name> (back_left, ..., ground_left) is <prefix><name>.
+    ir_frame_prefix: ir_
+    # s: after a link fault the port is reopened after 0.1 s, then 0.2, 0.4, ... up to this.
+    reconnect_max_interval: 2.0
