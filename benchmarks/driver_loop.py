@@ -1,0 +1,248 @@
+"""Benchmark: the Khepera III driver's loop against a robot stand-in on a real pseudo-terminal.
+
+The stand-in (``tests/khepera_peer.py``) answers each command after the time its bytes take on
+a 115200-baud 8N1 line (10 bits a byte, command and reply), plus an added link latency per
+request (0 for a USB cable; Bluetooth SPP adds tens of ms). Its IR readings are seeded random
+values. Measured, for each added latency:
+
+* ``N + D``: the driver's client doing the full IR-read and wheel-command exchange back to back
+  (the issue's figure): cycles per second and round-trip times;
+* ``N + E + D``: the cycle the node runs (the wheel speeds read too).
+
+Then the node itself (``KheperaDriver``, in-process, spun by a single-threaded executor) at
+``rate_hz`` 20 and at 1000 (i.e. as fast as it can), with no added latency: its loop rate as
+``/diagnostics`` reports it. The limit the baud rate sets is the bits of one cycle's bytes
+divided into the baud rate.
+
+Run: ``source tools/env.sh && python benchmarks/driver_loop.py [--seed S] [--seconds 2]``.
+Writes ``results.json`` and ``driver_loop.png`` under ``--out`` (``runs/bench/driver_loop``).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from _common import Progress, announce, parser, pyplot, write_results
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: tests.*
+
+from khepera_driver import protocol
+from khepera_driver.client import KheperaClient
+from tests.khepera_peer import KheperaPeer
+
+NAME = "driver_loop"
+BAUD = 115200
+LATENCIES_MS = (0.0, 5.0, 20.0, 50.0)
+COMMAND = (12000, -12000)  # firmware units, the dissertation's top speed: 5-digit fields
+
+
+def make_peer(link: Path, rng: np.random.Generator, latency: float) -> tuple[KheperaPeer, dict]:
+    """The stand-in at 115200 baud; N answered with seeded random readings. ``bytes`` counts
+    the bytes of every command and reply."""
+    peer = KheperaPeer(link=link, baud=BAUD, latency=latency)
+    counts = {"N": [0, 0], "E": [0, 0], "D": [0, 0]}  # letter -> [commands, bytes both ways]
+
+    def script(line: bytes) -> bytes | None:
+        letter = line[:1].decode("latin-1")
+        if letter == "N":
+            peer.timestamp += 1
+            reply = protocol.format_ir_reply(rng.integers(0, 4096, 11).tolist(), peer.timestamp)
+        else:
+            reply = peer.answer(protocol.parse_command(line))
+        if letter in counts:
+            counts[letter][0] += 1
+            counts[letter][1] += len(line) + 1 + len(reply)
+        return reply
+
+    peer.script = script
+    return peer, counts
+
+
+def client_loop(port: str, letters: str, seconds: float, progress: Progress, done: int) -> dict:
+    """Run the exchange ``letters`` (``"ND"`` or ``"NED"``) for ``seconds``."""
+    rtts: dict[str, list[float]] = {c: [] for c in letters}
+    cycle_times: list[float] = []
+    with KheperaClient(port, BAUD, timeout=0.5, retries=0) as client:
+        client.firmware()
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            t0 = time.perf_counter()
+            for c in letters:
+                if c == "N":
+                    client.read_ir()
+                elif c == "E":
+                    client.read_speeds()
+                else:
+                    client.set_speeds(*COMMAND)
+                rtts[c].append(client.stats.last_rtt)
+            cycle_times.append(time.perf_counter() - t0)
+            progress.update(done, f"{letters} {len(cycle_times)} cycles")
+        client.stop()
+        errors = client.stats.timeouts + client.stats.protocol_errors
+    cycles = np.array(cycle_times)
+    return {
+        "cycles": len(cycles),
+        "cycles_per_s": len(cycles) / cycles.sum(),
+        "cycle_ms": {"mean": cycles.mean() * 1e3, "p50": np.median(cycles) * 1e3,
+                     "p99": np.percentile(cycles, 99) * 1e3, "max": cycles.max() * 1e3},
+        "rtt_ms": {c: {"mean": np.mean(v) * 1e3, "p50": np.median(v) * 1e3,
+                       "p99": np.percentile(v, 99) * 1e3} for c, v in rtts.items()},
+        "errors": errors,
+    }  # fmt: skip
+
+
+def node_loop(port: str, rate_hz: float, seconds: float) -> dict:
+    """The node in-process at ``rate_hz`` for ``seconds``: its loop rate and cycles."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+
+    from khepera_driver.node import KheperaDriver
+
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = KheperaDriver(
+        context=context,
+        parameter_overrides=[
+            Parameter("port", value=port),
+            Parameter("rate_hz", value=rate_hz),
+            Parameter("command_timeout", value=1e6),
+        ],
+    )
+    # The benchmark's wheel command (5-digit fields, as in the client loops), as if it came
+    # from wheel_cmd; the watchdog is out of the way.
+    speed = COMMAND[0] / 218720.0  # firmware 3.0 units per m/s
+    node._accept(speed, -speed, "benchmark")
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 10.0
+    while node.counts["cycles"] == 0 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    first, t0 = node.counts["cycles"], time.monotonic()
+    time.sleep(seconds)
+    cycles, elapsed = node.counts["cycles"] - first, time.monotonic() - t0
+    rate_window = node.loop_rate()
+    rtt = node.stats.mean_rtt
+    stop.set()
+    thread.join(2.0)
+    node.shutdown()
+    executor.shutdown()
+    node.destroy_node()
+    context.try_shutdown()
+    return {"rate_hz": rate_hz, "cycles_per_s": cycles / elapsed, "diagnostics_rate_hz":
+            rate_window, "rtt_mean_ms": rtt * 1e3, "cycles": cycles}  # fmt: skip
+
+
+def plot(results: dict[str, Any], path: Path) -> None:
+    plt = pyplot()
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+    lat = [p["latency_ms"] for p in results["points"]]
+    for key, label in (("N+D", "N + D (client)"), ("N+E+D", "N + E + D (node's cycle)")):
+        ax.plot(lat, [p[key]["cycles_per_s"] for p in results["points"]], "o-", label=label)
+    ax.axhline(20, color="tab:red", ls="--", label="target 20 Hz")
+    limit = results["baud_limit_hz"]["N+D"]
+    ax.axhline(limit, color="tab:gray", ls=":", label=f"115200-baud limit, N + D ({limit:.0f} Hz)")
+    ax.set_yscale("log")
+    ax.set_xlabel("added latency per request (ms)")
+    ax.set_ylabel("cycles per second")
+    ax.set_title("driver loop against the stand-in at 115200 baud")
+    ax.legend(fontsize=8)
+    first = results["points"][0]["N+D"]["rtt_ms"]
+    names = list(first)
+    bx.bar(names, [first[n]["p50"] for n in names], color="tab:blue", label="median")
+    bx.scatter(names, [first[n]["p99"] for n in names], color="black", zorder=3, label="p99")
+    wire = results["wire_ms"]
+    bx.scatter(names, [wire[n] for n in names], marker="_", s=400, color="tab:red",
+               zorder=3, label="wire time at 115200 baud")  # fmt: skip
+    bx.set_ylabel("round trip (ms)")
+    bx.set_title("round trips, no added latency")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser(NAME, __doc__.splitlines()[0])
+    p.add_argument("--seconds", type=float, default=2.0, help="seconds per measured point (2)")
+    args = p.parse_args(argv)
+    announce(NAME, {"seed": args.seed, "baud": BAUD, "latencies_ms": list(LATENCIES_MS),
+                    "seconds": args.seconds, "command": COMMAND, "out": args.out})  # fmt: skip
+    rng = np.random.default_rng(args.seed)
+    t_start = time.perf_counter()
+    points = []
+    progress = Progress("points", 2 * len(LATENCIES_MS) + 2)
+    done = 0
+    wire_bytes: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        link = Path(tmp) / "rfcomm0"
+        for latency_ms in LATENCIES_MS:
+            point: dict[str, Any] = {"latency_ms": latency_ms}
+            for letters, key in (("ND", "N+D"), ("NED", "N+E+D")):
+                peer, counts = make_peer(link, rng, latency_ms / 1000)
+                try:
+                    point[key] = client_loop(peer.port, letters, args.seconds, progress, done)
+                finally:
+                    peer.close()
+                done += 1
+                progress.update(done, f"{key} at +{latency_ms:g} ms")
+                if latency_ms == 0:
+                    for c, (n, b) in counts.items():
+                        if n:
+                            wire_bytes[c] = b / n
+            points.append(point)
+        nodes = []
+        for rate in (20.0, 1000.0):
+            peer, _ = make_peer(link, rng, 0.0)
+            try:
+                nodes.append(node_loop(peer.port, rate, args.seconds))
+            finally:
+                peer.close()
+            done += 1
+            progress.update(done, f"node at {rate:g} Hz")
+    bits = {c: 10 * b for c, b in wire_bytes.items()}
+    wire_ms = {c: b / BAUD * 1e3 for c, b in bits.items()}
+    limit = {"N+D": BAUD / (bits["N"] + bits["D"]),
+             "N+E+D": BAUD / (bits["N"] + bits["E"] + bits["D"])}  # fmt: skip
+    results = {
+        "benchmark": NAME, "seed": args.seed, "baud": BAUD, "seconds_per_point": args.seconds,
+        "bytes_per_exchange": wire_bytes, "wire_ms": wire_ms, "baud_limit_hz": limit,
+        "points": points, "node": nodes, "wall_s": time.perf_counter() - t_start,
+    }  # fmt: skip
+    print("  wire bytes per exchange (command + reply): "
+          + ", ".join(f"{c} {b:.1f}" for c, b in wire_bytes.items()))  # fmt: skip
+    print(f"  115200-baud limit: N + D {limit['N+D']:.0f} Hz, N + E + D {limit['N+E+D']:.0f} Hz")
+    for point in points:
+        nd, ned = point["N+D"], point["N+E+D"]
+        print(f"  +{point['latency_ms']:>4g} ms: N + D {nd['cycles_per_s']:7.1f} Hz "
+              f"(N {nd['rtt_ms']['N']['p50']:.2f} ms, D {nd['rtt_ms']['D']['p50']:.2f} ms median, "
+              f"cycle p99 {nd['cycle_ms']['p99']:.2f} ms), "
+              f"N + E + D {ned['cycles_per_s']:7.1f} Hz, "
+              f"errors {nd['errors'] + ned['errors']}")  # fmt: skip
+    for node in nodes:
+        print(f"  node at rate_hz {node['rate_hz']:g}: {node['cycles_per_s']:.1f} cycles/s "
+              f"(diagnostics {node['diagnostics_rate_hz']:.1f} Hz, "
+              f"mean round trip {node['rtt_mean_ms']:.2f} ms)")  # fmt: skip
+    path = write_results(args.out, results)
+    plot(results, args.out / f"{NAME}.png")
+    print(f"{NAME}: wrote {path} and {args.out / f'{NAME}.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
