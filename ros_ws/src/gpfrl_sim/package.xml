@@ -8,14 +8,18 @@
   <license>Apache-2.0</license>
 
   <exec_depend>gpfrl_core</exec_depend>
+  <exec_depend>khepera_driver</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-serial</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/worlds", glob("worlds/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,5 +20,11 @@ setup(
     maintainer_email="maintainers@users.noreply.gpfrlon.example",
     description="Simulation for the GPFRL experiments.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "khepera_sim = gpfrl_sim.khepera_sim_node:main",
+            "cartpole_sim = gpfrl_sim.cartpole_node:main",
+            "dc_motor_sim = gpfrl_sim.dc_motor_node:main",
+        ]
+    },
 )

@@ -164,3 +164,9 @@ class DCMotor:
             raise ValueError(f"voltage must be finite, got {volt}")
         run(self.state, float(volt), self.control_every, self.params)
         return self.state.copy()
+
+
+def square_reference(t: float, amplitude: float = math.pi / 2.0, period: float = 1.5) -> float:
+    """The section 6.3.2 reference at time ``t`` (s): +``amplitude`` (rad) for the first
+    ``period`` s, then inverted every ``period`` s (90 deg, -90 deg, 90 deg, ...)."""
+    return amplitude if int(math.floor(t / period)) % 2 == 0 else -amplitude

@@ -1,0 +1,1 @@
+"""The simulated Khepera III: world, robot model and serial protocol (no ROS)."""

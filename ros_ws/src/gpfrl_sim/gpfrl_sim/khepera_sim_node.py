@@ -1,0 +1,326 @@
+"""``khepera_sim``: a simulated Khepera III that answers the robot's serial protocol on a
+pseudo-terminal, so that the driver connects to it as to the robot.
+
+It prints and publishes (``sim/port``) the pseudo-terminal's device path and keeps the symlink
+``port_link`` pointing at it. Time runs at ``real_time_factor`` x real time in steps of
+``sim_step``, or, with ``step_on_request``, advances one ``control_period`` per ``N`` request.
+Ground truth: ``sim/pose`` and ``sim/collisions``; ``/clock`` carries the simulated time.
+Faults on demand (latency, dropped replies, garbled bytes, a link that drops and comes back)
+are parameters that can also be changed while it runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import math
+import os
+import select
+import threading
+import time
+import tty
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String, UInt32
+
+from gpfrl_sim._node_util import ParameterError, check_value, declare, run
+from gpfrl_sim.khepera.protocol_server import ProtocolServer
+from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
+from gpfrl_sim.khepera.world import WorldError, load_world
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+
+#: Fault parameters: name -> (default, description, checks). They may change at run time.
+FAULTS: dict[str, tuple[Any, str, dict[str, Any]]] = {
+    "fault_latency": (0.0, "extra delay (s) before every reply", {"minimum": 0.0}),
+    "fault_latency_jitter": (0.0, "plus a uniform random delay in [0, this] s",
+                             {"minimum": 0.0}),
+    "fault_drop_probability": (0.0, "probability that a reply is not sent (the command still "
+                               "takes effect)", {"minimum": 0.0, "maximum": 1.0}),
+    "fault_garble_probability": (0.0, "probability that one byte of a reply (not its CR LF "
+                                 "terminator) is replaced by a random byte",
+                                 {"minimum": 0.0, "maximum": 1.0}),
+    "fault_link_drop_every": (0, "close the link after every this many replies (0: never); it "
+                              "comes back on a new pseudo-terminal, the symlink following",
+                              {"minimum": 0}),
+    "fault_link_down_time": (1.0, "seconds the link stays down after a drop",
+                             {"minimum": 0.0}),
+}  # fmt: skip
+
+
+@dataclass
+class Link:
+    """One pseudo-terminal: the simulator keeps the master and a slave descriptor open."""
+
+    master: int
+    slave: int
+    path: str
+
+    @classmethod
+    def open(cls) -> Link:
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo, no line editing, no CR/LF translation
+        os.set_blocking(master, False)
+        return cls(master, slave, os.ttyname(slave))
+
+    def close(self) -> None:
+        for fd in (self.master, self.slave):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+
+
+class KheperaSimNode(Node):
+    """The simulated robot behind a pseudo-terminal, with ground truth on topics."""
+
+    def __init__(self) -> None:
+        super().__init__("khepera_sim")
+        world_spec = declare(self, "world", "arena", "world file: a YAML path or the name of a "
+                             "shipped world (arena, empty, corridor)")  # fmt: skip
+        seed = declare(self, "seed", 0, "seed of the sensor noise and the faults")
+        self.port_link = declare(self, "port_link", "/tmp/khepera3_sim", "symlink kept pointing "
+                                 "at the pseudo-terminal ('' for none)")  # fmt: skip
+        version = declare(self, "firmware_version", 2, "firmware version of the B reply; "
+                          "below 3: 144.01 speed units per mm/s, else 218.72", minimum=1)  # fmt: skip
+        revision = declare(self, "firmware_revision", 0, "firmware revision of the B reply",
+                           minimum=0)  # fmt: skip
+        self.rtf = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second "
+                           "when running freely", minimum=0.0, strict_min=True)  # fmt: skip
+        self.sim_step = declare(self, "sim_step", 0.02, "integration step (s of simulated time)",
+                                minimum=0.0, strict_min=True, maximum=1.0)  # fmt: skip
+        self.step_on_request = declare(self, "step_on_request", False, "advance one "
+                                       "control_period per N request instead of running freely")  # fmt: skip
+        self.control_period = declare(self, "control_period", 0.05, "simulated seconds each N "
+                                      "request advances with step_on_request", minimum=0.0,
+                                      strict_min=True)  # fmt: skip
+        self.publish_clock = declare(self, "publish_clock", True, "publish the simulated time "
+                                     "on /clock (for nodes with use_sim_time)")  # fmt: skip
+        self.frame_id = declare(self, "frame_id", "map", "frame of sim/pose (the world's)")
+        noise = declare(self, "noise", True, "sensor noise on (the response table's sd)")
+        braitenberg_speed = declare(self, "braitenberg_speed", 8000.0, "cruise speed of the "
+                                    "Braitenberg mode (firmware units)", minimum=0.0)  # fmt: skip
+        self.faults: dict[str, Any] = {}
+        for name, (default, description, checks) in FAULTS.items():
+            self.faults[name] = declare(self, name, default, description, read_only=False,
+                                        **checks)  # fmt: skip
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        try:
+            world = load_world(world_spec)
+        except WorldError as error:
+            raise ParameterError(f"parameter 'world': {error}") from None
+        params = KheperaSimParams(firmware_version=version, noise=noise,
+                                  braitenberg_speed=braitenberg_speed)  # fmt: skip
+        try:
+            self.sim = KheperaSim(world, params, seed=seed)
+        except ValueError as error:
+            raise ParameterError(f"parameter 'world': {error}") from None
+        warm = KheperaSim(world, params, seed=seed)  # compile the kernels before the port opens
+        warm.set_speeds(1000, 1000)
+        warm.step(self.sim_step)
+        warm.sense()
+        self.lock = threading.RLock()
+        self.server = ProtocolServer(self.sim, version, revision,
+                                     self._on_request if self.step_on_request else None)  # fmt: skip
+        self.fault_rng = np.random.default_rng([seed, 1])
+        self.replies = 0
+
+        self.pose_pub = self.create_publisher(PoseStamped, "sim/pose", 10)
+        self.collisions_pub = self.create_publisher(UInt32, "sim/collisions", LATCHED)
+        self.port_pub = self.create_publisher(String, "sim/port", LATCHED)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
+        self._last_collisions = -1
+
+        self._stop = threading.Event()
+        self.link: Link | None = None
+        self._link_up_at = 0.0
+        self._check_link_path()
+        self._open_link()
+        self._publish_state()
+        self._threads = [threading.Thread(target=self._serial_loop, name="serial", daemon=True)]
+        if not self.step_on_request:
+            self._threads.append(threading.Thread(target=self._run_loop, name="sim", daemon=True))
+        for thread in self._threads:
+            thread.start()
+        mode = (f"one {self.control_period:g} s period per N request" if self.step_on_request
+                else f"{self.rtf:g} x real time")  # fmt: skip
+        self.get_logger().info(f"world {world.name!r} ({world.source}), {mode}, steps of "
+                               f"{self.sim_step:g} s, firmware {version}.{revision}")  # fmt: skip
+
+    # --- parameters ----------------------------------------------------------------------
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        updates = {}
+        for p in params:
+            if p.name not in FAULTS:
+                continue
+            default, _, checks = FAULTS[p.name]
+            try:
+                updates[p.name] = check_value(p.name, p.value, type(default), **checks)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
+        self.faults.update(updates)
+        return SetParametersResult(successful=True)
+
+    # --- the link ------------------------------------------------------------------------
+
+    def _check_link_path(self) -> None:
+        link = self.port_link
+        if not link:
+            return
+        if os.path.lexists(link) and not os.path.islink(link):
+            raise ParameterError(f"parameter 'port_link': {link!r} exists and is not a symlink")
+        folder = os.path.dirname(os.path.abspath(link))
+        if not os.path.isdir(folder):
+            raise ParameterError(f"parameter 'port_link': folder {folder!r} does not exist")
+
+    def _open_link(self) -> None:
+        self.link = Link.open()
+        if self.port_link:
+            tmp = f"{self.port_link}.{os.getpid()}.tmp"
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+            os.symlink(self.link.path, tmp)
+            os.replace(tmp, self.port_link)  # atomic: the link never dangles half-made
+        where = f" (link {self.port_link})" if self.port_link else ""
+        print(f"khepera_sim: serial port {self.link.path}{where}", flush=True)
+        self.get_logger().info(f"serial port {self.link.path}{where}")
+        self.port_pub.publish(String(data=self.link.path))
+
+    def _close_link(self) -> None:
+        link, self.link = self.link, None
+        if link is None:
+            return
+        if self.port_link:
+            with contextlib.suppress(OSError):
+                if os.readlink(self.port_link) == link.path:
+                    os.unlink(self.port_link)
+        link.close()
+
+    def _serial_loop(self) -> None:
+        while not self._stop.is_set():
+            link = self.link
+            if link is None:
+                if time.monotonic() >= self._link_up_at:
+                    self._open_link()
+                else:
+                    self._stop.wait(0.02)
+                continue
+            ready, _, _ = select.select([link.master], [], [], 0.05)
+            if not ready:
+                continue
+            try:
+                data = os.read(link.master, 4096)
+            except OSError as error:
+                if error.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                    continue
+                if error.errno == errno.EIO:  # no slave side open (cannot happen: we hold one)
+                    self._stop.wait(0.02)
+                    continue
+                raise
+            with self.lock:
+                replies = self.server.feed(data)
+            for reply in replies:
+                if self._stop.is_set() or self.link is not link:
+                    break
+                self._send(link, reply)
+
+    def _send(self, link: Link, reply: bytes) -> None:
+        f, rng = self.faults, self.fault_rng
+        delay = f["fault_latency"] + f["fault_latency_jitter"] * rng.random()
+        if delay > 0.0 and self._stop.wait(delay):
+            return
+        if rng.random() < f["fault_drop_probability"]:
+            pass  # the reply is lost
+        else:
+            if rng.random() < f["fault_garble_probability"]:
+                data = bytearray(reply)
+                i = int(rng.integers(0, len(data) - 2))
+                choices = [b for b in range(256) if b not in (data[i], 10, 13)]
+                data[i] = choices[int(rng.integers(0, len(choices)))]
+                reply = bytes(data)
+            with contextlib.suppress(BlockingIOError):
+                os.write(link.master, reply)
+        self.replies += 1
+        every = f["fault_link_drop_every"]
+        if every and self.replies % every == 0:
+            self.get_logger().warning(f"fault: link down for {f['fault_link_down_time']:g} s "
+                                      f"after reply {self.replies}")  # fmt: skip
+            self._link_up_at = time.monotonic() + f["fault_link_down_time"]
+            time.sleep(0.01)  # let the last reply reach the reader before the hang-up
+            self._close_link()
+
+    # --- time ----------------------------------------------------------------------------
+
+    def _on_request(self) -> None:
+        """``N`` with step_on_request: advance one control period (under the lock)."""
+        self.sim.advance(self.control_period, self.sim_step)
+        self._publish_state()
+
+    def _run_loop(self) -> None:
+        """Free running: keep simulated time at real_time_factor x the wall time elapsed."""
+        t0, done = time.monotonic(), 0
+        max_batch = max(1, int(0.1 * self.rtf / self.sim_step))  # 0.1 s of wall time's worth
+        warned = False
+        while not self._stop.is_set():
+            due = int((time.monotonic() - t0) * self.rtf / self.sim_step) - done
+            if due > 0:
+                n = min(due, max_batch)
+                with self.lock:
+                    for _ in range(n):
+                        self.sim.step(self.sim_step)
+                    self._publish_state()
+                done += n
+                if due > 2 * max_batch:  # cannot keep up: run as fast as possible instead
+                    t0 = time.monotonic() - done * self.sim_step / self.rtf
+                    if not warned:
+                        self.get_logger().warning(f"cannot keep {self.rtf:g} x real time")
+                        warned = True
+            wake = t0 + (done + 1) * self.sim_step / self.rtf
+            self._stop.wait(min(max(0.0, wake - time.monotonic()), 0.05))
+
+    def _publish_state(self) -> None:
+        try:
+            self._publish(self.sim)
+        except Exception:
+            if self.context.ok():
+                raise  # a real error; after shutdown, publishing may fail: that is fine
+
+    def _publish(self, sim: KheperaSim) -> None:
+        stamp = Time(nanoseconds=int(round(sim.time * 1e9))).to_msg()
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=stamp))
+        msg = PoseStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.frame_id
+        msg.pose.position.x, msg.pose.position.y = float(sim.pose[0]), float(sim.pose[1])
+        msg.pose.orientation.z = math.sin(sim.pose[2] / 2.0)
+        msg.pose.orientation.w = math.cos(sim.pose[2] / 2.0)
+        self.pose_pub.publish(msg)
+        if sim.collisions != self._last_collisions:
+            self._last_collisions = sim.collisions
+            self.collisions_pub.publish(UInt32(data=sim.collisions))
+
+    def close(self) -> None:
+        """Stop the threads, close the pseudo-terminal and remove the symlink."""
+        self._stop.set()
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+        self._close_link()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(KheperaSimNode, "khepera_sim", args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,112 @@
+"""What the plant nodes share: a command topic in, a state topic out, lockstep or real time.
+
+* Lockstep (``lockstep: true``): every command received advances the plant exactly one step
+  and publishes one state (for learning over topics as fast as the controller goes).
+* Real time (default): a wall timer at ``rate`` Hz advances the plant by as many steps as
+  ``real_time_factor`` x the wall time elapsed calls for, holding the last command, and
+  publishes the state once per tick.
+
+The state topic is reliable and transient-local (depth 10): a controller that subscribes after
+the node started still receives the initial state and can send the first command. A command
+that is NaN or infinite is refused with a warning and never integrated (in lockstep it does
+not step the plant either).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+from gpfrl_sim._node_util import declare
+
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class PlantNode(Node):
+    """Base of the plant nodes: subclasses set ``period`` and implement ``plant_step``,
+    ``publish_state`` and the command's limit."""
+
+    command_topic = ""
+    command_unit = ""
+    period = 0.0  # simulated seconds per plant step
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.lockstep = declare(self, "lockstep", False, "one plant step per command received "
+                                "(else real time, at real_time_factor)")  # fmt: skip
+        self.rtf = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second "
+                           "in real-time mode", minimum=0.0, strict_min=True)  # fmt: skip
+        self.rate = declare(self, "rate", 50.0, "state messages per wall second in real-time "
+                            "mode", minimum=0.0, strict_min=True)  # fmt: skip
+        self.publish_clock = declare(self, "publish_clock", False, "publish the plant's time "
+                                     "on /clock")  # fmt: skip
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
+        self.command = 0.0
+        self.steps = 0
+        self.refused = 0
+        self._owed = 0.0  # real-time mode: fractional steps due
+        self._last_tick = 0.0
+
+    def start(self) -> None:
+        """Subscribe, publish the initial state and (real time) start the timer."""
+        self.create_subscription(Float64, self.command_topic, self._on_command, COMMAND_QOS)
+        self.publish_state()
+        if not self.lockstep:
+            self._last_tick = time.monotonic()
+            self.create_timer(1.0 / self.rate, self._on_tick)
+        mode = "lockstep" if self.lockstep else f"{self.rtf:g} x real time at {self.rate:g} Hz"
+        self.get_logger().info(f"{mode}, step {self.period:g} s, commands on "
+                               f"{self.command_topic} ({self.command_unit})")  # fmt: skip
+
+    @property
+    def sim_time(self) -> float:
+        return self.steps * self.period
+
+    def stamp(self) -> object:
+        return Time(nanoseconds=int(round(self.sim_time * 1e9))).to_msg()
+
+    def _on_command(self, msg: Float64) -> None:
+        value = msg.data
+        if not math.isfinite(value):
+            self.refused += 1
+            self.get_logger().warning(f"refused a non-finite command on {self.command_topic}: "
+                                      f"{value} ({self.refused} refused so far)",
+                                      throttle_duration_sec=1.0)  # fmt: skip
+            return
+        self.command = self.limit(value)
+        if self.lockstep:
+            self.advance(1)
+
+    def _on_tick(self) -> None:
+        now = time.monotonic()
+        self._owed += (now - self._last_tick) * self.rtf / self.period
+        self._last_tick = now
+        n = int(self._owed)
+        if n > 0:
+            self._owed -= n
+            self.advance(n)
+
+    def advance(self, n: int) -> None:
+        """``n`` plant steps under the held command, then one state message."""
+        self.plant_step(self.command, n)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=self.stamp()))
+
+    # --- for the subclasses ---------------------------------------------------------------
+
+    def limit(self, value: float) -> float:
+        raise NotImplementedError
+
+    def plant_step(self, command: float, n: int) -> None:
+        raise NotImplementedError
+
+    def publish_state(self) -> None:
+        raise NotImplementedError
