@@ -20,6 +20,9 @@ _TYPES = {
 }
 
 
+_NAMES = {bool: "a bool", int: "an integer", float: "a number", str: "a string"}
+
+
 class ParameterError(ValueError):
     """A parameter with a value the node cannot use; the message names it."""
 
@@ -33,7 +36,7 @@ def check_value(
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-        raise ParameterError(f"parameter '{name}': must be a {kind.__name__}, got {value!r}")
+        raise ParameterError(f"parameter '{name}': must be {_NAMES[kind]}, got {value!r}")
     if kind is float and not math.isfinite(value):
         raise ParameterError(f"parameter '{name}': must be finite, got {value!r}")
     if minimum is not None and (value <= minimum if strict_min else value < minimum):
@@ -63,7 +66,7 @@ def declare(
     try:
         value = node.declare_parameter(name, default, descriptor).value
     except rclpy.exceptions.InvalidParameterTypeException as error:
-        raise ParameterError(f"parameter '{name}': must be a {kind.__name__} ({error})") from None
+        raise ParameterError(f"parameter '{name}': must be {_NAMES[kind]} ({error})") from None
     return check_value(name, value, kind, **checks)
 
 

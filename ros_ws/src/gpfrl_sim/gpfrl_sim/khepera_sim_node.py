@@ -89,16 +89,25 @@ class KheperaSimNode(Node):
         seed = declare(self, "seed", 0, "seed of the sensor noise and the faults")
         self.port_link = declare(self, "port_link", "/tmp/khepera3_sim", "symlink kept pointing "
                                  "at the pseudo-terminal ('' for none)")  # fmt: skip
-        version = declare(self, "firmware_version", 2, "firmware version of the B reply; "
-                          "below 3: 144.01 speed units per mm/s, else 218.72", minimum=1)  # fmt: skip
+        version = declare(
+            self,
+            "firmware_version",
+            2,
+            "firmware version of the B reply; below 3: 144.01 speed units per mm/s, else 218.72",
+            minimum=1,
+        )
         revision = declare(self, "firmware_revision", 0, "firmware revision of the B reply",
                            minimum=0)  # fmt: skip
         self.rtf = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second "
                            "when running freely", minimum=0.0, strict_min=True)  # fmt: skip
         self.sim_step = declare(self, "sim_step", 0.02, "integration step (s of simulated time)",
                                 minimum=0.0, strict_min=True, maximum=1.0)  # fmt: skip
-        self.step_on_request = declare(self, "step_on_request", False, "advance one "
-                                       "control_period per N request instead of running freely")  # fmt: skip
+        self.step_on_request = declare(
+            self,
+            "step_on_request",
+            False,
+            "advance one control_period per N request instead of running freely",
+        )
         self.control_period = declare(self, "control_period", 0.05, "simulated seconds each N "
                                       "request advances with step_on_request", minimum=0.0,
                                       strict_min=True)  # fmt: skip
@@ -129,8 +138,9 @@ class KheperaSimNode(Node):
         warm.step(self.sim_step)
         warm.sense()
         self.lock = threading.RLock()
-        self.server = ProtocolServer(self.sim, version, revision,
-                                     self._on_request if self.step_on_request else None)  # fmt: skip
+        self.server = ProtocolServer(
+            self.sim, version, revision, self._on_request if self.step_on_request else None
+        )
         self.fault_rng = np.random.default_rng([seed, 1])
         self.replies = 0
 
@@ -296,7 +306,7 @@ class KheperaSimNode(Node):
                 raise  # a real error; after shutdown, publishing may fail: that is fine
 
     def _publish(self, sim: KheperaSim) -> None:
-        stamp = Time(nanoseconds=int(round(sim.time * 1e9))).to_msg()
+        stamp = Time(nanoseconds=round(sim.time * 1e9)).to_msg()
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
         msg = PoseStamped()

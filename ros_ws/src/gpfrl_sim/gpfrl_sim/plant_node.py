@@ -71,7 +71,7 @@ class PlantNode(Node):
         return self.steps * self.period
 
     def stamp(self) -> object:
-        return Time(nanoseconds=int(round(self.sim_time * 1e9))).to_msg()
+        return Time(nanoseconds=round(self.sim_time * 1e9)).to_msg()
 
     def _on_command(self, msg: Float64) -> None:
         value = msg.data

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from khepera_driver.robot import IR_POSES, IR_RESPONSE, ir_noise_sd, ir_reading
 
 from gpfrl_sim.khepera.protocol_server import ERROR, ProtocolServer, parse_command
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS, KheperaSim, KheperaSimParams
@@ -17,6 +16,7 @@ from gpfrl_sim.khepera.world import (
     shipped_worlds,
     world_from_dict,
 )
+from khepera_driver.robot import IR_POSES, IR_RESPONSE, ir_noise_sd, ir_reading
 
 RADIUS = COLLISION_RADIUS
 assert 0.065 <= RADIUS < 0.068
@@ -58,7 +58,7 @@ def test_shipped_worlds_load_and_the_robot_fits_at_the_start() -> None:
     ("data", "message"),
     [
         ({"boxs": []}, r"world\.boxs: unknown key"),
-        ({"boxes": [{"center": [0, 0], "size": [0.1, -1]}]}, r"boxes\[0\]\.size: must be 2 numbers > 0"),
+        ({"boxes": [{"center": [0, 0], "size": [0.1, -1]}]}, r"boxes\[0\]\.size: must be 2 num"),
         ({"cylinders": [{"center": [0, 0]}]}, r"cylinders\[0\]\.radius: missing"),
         ({"walls": [{"from": [0, 0], "to": [0, 0]}]}, r"walls\[0\]: from and to are the same"),
         ({"bounds": [1, 1, 0, 0]}, r"bounds: must be \[xmin"),
@@ -143,8 +143,14 @@ def test_collisions_stop_at_the_wall_and_never_pass_through() -> None:
     sim.advance(1.0, 0.02)
     assert sim.collisions == 2
     # a huge step cannot tunnel through a thin wall or a cylinder either
-    thin = KheperaSim(world_from_dict({"walls": [{"from": [0.2, -1], "to": [0.2, 1]}],
-                                       "cylinders": [{"center": [-0.3, 0], "radius": 0.01}]}))  # fmt: skip
+    thin = KheperaSim(
+        world_from_dict(
+            {
+                "walls": [{"from": [0.2, -1], "to": [0.2, 1]}],
+                "cylinders": [{"center": [-0.3, 0], "radius": 0.01}],
+            }
+        )
+    )
     thin.set_speeds(48000, 48000)
     thin.step(5.0)
     assert thin.pose[0] == pytest.approx(0.2 - RADIUS, abs=1e-6)

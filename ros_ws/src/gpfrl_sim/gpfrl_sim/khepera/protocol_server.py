@@ -127,7 +127,7 @@ class ProtocolServer:
         return ",".join(fields).encode("ascii") + TERMINATOR
 
     def _stamp(self) -> str:
-        return str(int(round(self.sim.time * 1000.0)) % 2**32)
+        return str(round(self.sim.time * 1000.0) % 2**32)
 
     def _answer(self, letter: str, args: list[float]) -> list[str]:
         sim = self.sim

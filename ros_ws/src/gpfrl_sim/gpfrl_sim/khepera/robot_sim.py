@@ -31,6 +31,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
+
+from gpfrl_core._jit import kernel
+from gpfrl_sim.khepera.world import World, clearance, floor_reading, ray_distance
 from khepera_driver.robot import (
     BODY_DIAMETER,
     ENCODER_COUNTS_PER_TURN,
@@ -46,10 +50,6 @@ from khepera_driver.robot import (
     WHEEL_DIAMETER,
     speed_factor_for_firmware,
 )
-from numpy.typing import NDArray
-
-from gpfrl_core._jit import kernel
-from gpfrl_sim.khepera.world import World, clearance, floor_reading, ray_distance
 
 #: Sensor poses as an array (11, 3): x, y (m, body frame), heading (rad).
 POSES = np.array([tuple(p) for p in IR_POSES], dtype=np.float64)
@@ -60,7 +60,9 @@ MAX_RANGE = float(TABLE_D[-1])
 #: Radius of the disc that collides: the body (130 mm across), or the ring of sensors, which
 #: the Webots poses put up to 2.4 mm outside it, whichever is larger (67.4 mm): no sensor ever
 #: reaches into an obstacle.
-COLLISION_RADIUS = max(BODY_DIAMETER / 2.0, float(np.hypot(POSES[:9, 0], POSES[:9, 1]).max()))  # beyond the table the reading stays at its last value
+COLLISION_RADIUS = max(
+    BODY_DIAMETER / 2.0, float(np.hypot(POSES[:9, 0], POSES[:9, 1]).max())
+)  # beyond the table the reading stays at its last value
 
 #: Braitenberg weights (A,0): wheel speed = base x (1 + sum w_i s_i), s_i = reading / 4000 of
 #: the ring sensors. An obstacle on the left speeds the left wheel up and slows the right one.
@@ -80,7 +82,7 @@ def move(
     obstacle stops where the body touches it. Returns True when the body was blocked."""
     v = 0.5 * (v_left + v_right)
     w = (v_right - v_left) / base
-    n = max(1, int(math.ceil(abs(v) * dt / max_substep)))
+    n = max(1, math.ceil(abs(v) * dt / max_substep))
     h = dt / n
     blocked = False
     for _ in range(n):
@@ -295,11 +297,11 @@ class KheperaSim:
 
     def encoder_counts(self) -> tuple[int, int]:
         """Wheel positions in encoder pulses (``R``)."""
-        return int(round(self.encoders[0])), int(round(self.encoders[1]))
+        return round(self.encoders[0]), round(self.encoders[1])
 
     def wheel_speeds(self) -> tuple[int, int]:
         """Current wheel speeds in firmware units (``E``)."""
-        return int(round(self.speeds[0])), int(round(self.speeds[1]))
+        return round(self.speeds[0]), round(self.speeds[1])
 
 
 __all__ = ["GROUND", "RING", "KheperaSim", "KheperaSimParams", "move", "sense"]

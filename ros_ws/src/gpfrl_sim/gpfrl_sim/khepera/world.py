@@ -159,14 +159,9 @@ def floor_reading(
 
 def _numbers(value: Any, n: int, where: str, positive: bool = False) -> list[float]:
     ok = isinstance(value, list | tuple) and len(value) == n
-    if ok:
-        try:
-            out = [float(v) for v in value]
-        except (TypeError, ValueError):
-            ok = False
-        else:
-            ok = all(math.isfinite(v) and not isinstance(v0, bool) for v, v0 in zip(out, value))
-            ok = ok and (not positive or all(v > 0 for v in out))
+    ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    out = [float(v) for v in value] if ok else []
+    ok = ok and all(math.isfinite(v) and (not positive or v > 0) for v in out)
     if not ok:
         raise WorldError(f"{where}: must be {n} {'numbers > 0' if positive else 'finite numbers'}"
                          f", got {value!r}")  # fmt: skip

@@ -77,12 +77,12 @@ def failed(state: NDArray[np.float64], p: CartPoleParams) -> bool:
 def energy(state: NDArray[np.float64], p: CartPoleParams) -> float:
     """Total mechanical energy (J) of the cart and a uniform pole, zero upright at rest."""
     x_dot, theta, theta_dot = state[1], state[2], state[3]
-    m, mc, l = p.mass_pole, p.mass_cart, p.half_length
-    vx_pole = x_dot + l * theta_dot * math.cos(theta)
-    vy_pole = -l * theta_dot * math.sin(theta)
+    m, mc, half = p.mass_pole, p.mass_cart, p.half_length
+    vx_pole = x_dot + half * theta_dot * math.cos(theta)
+    vy_pole = -half * theta_dot * math.sin(theta)
     kinetic = 0.5 * mc * x_dot**2 + 0.5 * m * (vx_pole**2 + vy_pole**2)
-    kinetic += 0.5 * (m * (2.0 * l) ** 2 / 12.0) * theta_dot**2
-    return kinetic + m * p.gravity * l * (math.cos(theta) - 1.0)
+    kinetic += 0.5 * (m * (2.0 * half) ** 2 / 12.0) * theta_dot**2
+    return kinetic + m * p.gravity * half * (math.cos(theta) - 1.0)
 
 
 class CartPole:

@@ -169,4 +169,4 @@ class DCMotor:
 def square_reference(t: float, amplitude: float = math.pi / 2.0, period: float = 1.5) -> float:
     """The section 6.3.2 reference at time ``t`` (s): +``amplitude`` (rad) for the first
     ``period`` s, then inverted every ``period`` s (90 deg, -90 deg, 90 deg, ...)."""
-    return amplitude if int(math.floor(t / period)) % 2 == 0 else -amplitude
+    return amplitude if math.floor(t / period) % 2 == 0 else -amplitude
