@@ -21,5 +21,10 @@ setup(
     maintainer_email="maintainers@users.noreply.gpfrlon.example",
     description="Launch files and recording for the GPFRL experiments.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "mcap_record = gpfrl_bringup.recorder:main",
+            "mcap_play = gpfrl_bringup.player:main",
+        ]
+    },
 )
