@@ -195,9 +195,7 @@ class McapPlayer(Node):
         wanted = self.settings.wait_for_subscribers
         deadline = time.monotonic() + self.settings.wait_timeout
         while wanted and not self.stop.is_set():
-            missing = [
-                t for t, p in self._outputs.items() if p.get_subscription_count() < wanted
-            ]
+            missing = [t for t, p in self._outputs.items() if p.get_subscription_count() < wanted]
             if not missing:
                 return True
             if time.monotonic() >= deadline:

@@ -74,10 +74,17 @@ class TopicStats:
     qos_yaml: str
     publishers: int = 0
     received: int = 0
-    dropped: int = 0  # sequence gaps + message-lost events
-    lost_events: int = 0
+    gaps: int = 0  # messages missing between a publisher's sequence numbers
+    lost_events: int = 0  # messages the middleware reported lost
     reported: int = 0  # drops already warned about
     last_sequence: int | None = None
+
+    @property
+    def dropped(self) -> int:
+        """Messages that did not reach the file. A sample the middleware reports lost also
+        leaves a sequence gap, so the two counts overlap: the larger one is the estimate
+        (sequence gaps are exact with one publisher; with several only events count)."""
+        return max(self.gaps, self.lost_events)
 
 
 @dataclass
@@ -377,7 +384,6 @@ class McapRecorder(Node):
 
         def on_lost(info: QoSMessageLostInfo) -> None:
             stats.lost_events += info.total_count_change
-            stats.dropped += info.total_count_change
 
         self.create_subscription(
             msg_type,
@@ -402,7 +408,7 @@ class McapRecorder(Node):
             last = stats.last_sequence
             # Sequence numbers are per publisher: gaps only mean drops with one publisher.
             if last is not None and sequence > last + 1 and stats.publishers == 1:
-                stats.dropped += sequence - last - 1
+                stats.gaps += sequence - last - 1
             stats.last_sequence = sequence
         stats.received += 1
         self.files.write(stats.topic, bytes(data), log_time, publish_time)

@@ -168,7 +168,32 @@ def test_recording_opens_with_the_mcap_reader_and_every_message_decodes(
     decoded = _decode(tmp_path)
     for topic, messages in sent.items():
         assert decoded[topic] == messages  # same messages, same order, same count
+    _check_with_rosbags(path, sent)
     assert "dropped 0," in recorder.output()
+
+
+def _check_with_rosbags(path: Path, sent: dict[str, list[Any]]) -> None:
+    """A third-party reader: rosbags builds its types from the file's schema text alone."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path]) as reader:
+        connections = [c for c in reader.connections if c.topic in sent]
+        assert {c.topic for c in connections} == set(sent)
+        got: dict[str, list[Any]] = {topic: [] for topic in sent}
+        for connection, _, raw in reader.messages(connections=connections):
+            got[connection.topic].append(reader.deserialize(raw, connection.msgtype))
+    for topic, messages in sent.items():
+        assert len(got[topic]) == len(messages)
+        for mine, theirs in zip(messages, got[topic], strict=True):
+            if topic.endswith("/String"):
+                assert theirs.data == mine.data
+            elif topic.endswith("/Range"):
+                assert theirs.header.frame_id == mine.header.frame_id
+                assert theirs.header.stamp.nanosec == mine.header.stamp.nanosec
+                assert (theirs.range, theirs.radiation_type) == (mine.range, mine.radiation_type)
+            else:
+                assert list(theirs.data) == list(mine.data)
+                assert theirs.layout.dim[0].label == mine.layout.dim[0].label
 
 
 def test_sigterm_also_finishes_the_file(node_factory, ros_process, tmp_path):
@@ -296,6 +321,29 @@ def test_replay_reaches_a_subscriber_with_the_same_messages_in_order_and_timing(
     short_ones = [d for d, g in zip(intervals, gaps, strict=False) if g == 0.01]
     assert min(long_ones) > max(short_ones)  # the shape of the stream survives
     assert f"published {len(sent)} messages" in player.output()
+
+
+def test_drops_are_counted_and_reported(node_factory, ros_process, tmp_path):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    topic = _name()
+    recorder = _recorder(ros_process, tmp_path, topics=[topic], queue_depth=1)
+    node = node_factory("rec_burst")
+    best_effort = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    publisher = node.create_publisher(String, topic, best_effort)
+    recorder.wait_for_output(f"subscribed to {topic} [std_msgs/msg/String] (best_effort")
+    wait_for_subscriber(node, topic)
+    sent = 3000
+    for i in range(sent):  # a burst into a queue of one: most are overwritten
+        publisher.publish(String(data=f"burst {i}"))
+    recorder.wait_for_output(f"messages on {topic} (total ")  # the periodic drop warning
+    assert recorder.stop() == 0
+    recorded = sum(len(v) for v in _decode(tmp_path).values())
+    line = next(x for x in recorder.output().splitlines() if x.startswith(f"  {topic} ["))
+    dropped = int(line.rsplit(",", 1)[1].split()[0])
+    assert f": {recorded} recorded" in line
+    assert dropped > 0 and recorded + dropped <= sent, line
 
 
 def test_bad_parameters_are_named_and_exit_2(ros_process, tmp_path):
