@@ -313,13 +313,19 @@ def test_replay_reaches_a_subscriber_with_the_same_messages_in_order_and_timing(
     assert player.returncode == 0, player.output()
     wait_for(lambda: len(received) >= len(sent), timeout=5, what="every replayed message")
     assert [data for _, data in received] == [m.data for m in sent]
+    from mcap.reader import make_reader
+
+    with _files(tmp_path)[0].open("rb") as stream:
+        log_times = [m.log_time for _, _, m in make_reader(stream).iter_messages()]
+    recorded_span = (log_times[-1] - log_times[0]) / 1e9
     played = received[-1][0] - received[0][0]
-    expected = sum(gaps[:-1]) / rate
-    assert abs(played - expected) < 0.25 * expected + 0.05, (played, expected)
+    expected = recorded_span / rate
+    assert abs(played - expected) < 0.2 * expected + 0.03, (played, expected)
     intervals = [b[0] - a[0] for a, b in itertools.pairwise(received)]
-    long_ones = [d for d, g in zip(intervals, gaps, strict=False) if g == 0.06]
-    short_ones = [d for d, g in zip(intervals, gaps, strict=False) if g == 0.01]
-    assert min(long_ones) > max(short_ones)  # the shape of the stream survives
+    long_ones = sorted(d for d, g in zip(intervals, gaps, strict=False) if g == 0.06)
+    short_ones = sorted(d for d, g in zip(intervals, gaps, strict=False) if g == 0.01)
+    # the shape of the stream survives, scaled: 30 ms against 5 ms at rate 2 (medians)
+    assert long_ones[len(long_ones) // 2] > 3 * short_ones[len(short_ones) // 2]
     assert f"published {len(sent)} messages" in player.output()
 
 
