@@ -54,8 +54,10 @@ test: $(BUILD_STAMP)
 lint: $(VENV_STAMP)
 	.venv/bin/ruff check .
 
+# The main job: the simulated Khepera, the driver, the learner and the recorder, in a network
+# namespace of their own; results under runs/khepera-<time>/ (ARGS='--minutes 3 --seed 1').
 demo: $(BUILD_STAMP)
-	source tools/env.sh && .venv/bin/python -m gpfrl_core.demo $(ARGS)
+	tools/isolated python -m gpfrl_bringup.khepera_demo $(ARGS)
 
 # Every benchmark with its default seed; each writes results.json and PNGs under runs/bench/.
 bench: $(BUILD_STAMP)
@@ -64,7 +66,10 @@ bench: $(BUILD_STAMP)
 	  python benchmarks/cartpole.py --all && \
 	  python benchmarks/ahc_cartpole.py && \
 	  python benchmarks/dc_motor.py && \
-	  python benchmarks/gridworld.py
+	  python benchmarks/gridworld.py && \
+	  python benchmarks/khepera_sim_speed.py && \
+	  python benchmarks/driver_loop.py && \
+	  tools/isolated python benchmarks/recorder_throughput.py
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log .cache .pytest_cache .ruff_cache .hypothesis

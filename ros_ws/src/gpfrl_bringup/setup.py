@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "mcap_record = gpfrl_bringup.recorder:main",
             "mcap_play = gpfrl_bringup.player:main",
+            "khepera_demo = gpfrl_bringup.khepera_demo:main",
         ]
     },
 )

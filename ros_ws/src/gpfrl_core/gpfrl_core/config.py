@@ -82,6 +82,17 @@ class FiringConfig:
 
 
 @dataclass(frozen=True)
+class PriorConfig:
+    """Declared prior knowledge: ``weight`` added to the initial weight of ``agent`` in every
+    rule that uses membership function ``mf`` (0-based) of input ``input``."""
+
+    input: str
+    mf: int
+    agent: str
+    weight: float
+
+
+@dataclass(frozen=True)
 class ActorConfig:
     """The actor (eq. 5.2-5.4) and its update (appendices A, B, D)."""
 
@@ -103,6 +114,9 @@ class ActorConfig:
     init: float = 0.0
     #: Keep |rho| >= rho_guard in 1/rho; 0 leaves the division as the code has it.
     rho_guard: float = 0.0
+    #: Declared prior knowledge added to ``init`` (reported apart from learning from scratch;
+    #: Table 6.9 marks GPFRL as using a-priori knowledge); empty: none.
+    prior: tuple[PriorConfig, ...] = ()
     #: none: as printed; noise: the eligibility of each rule is multiplied by the exploration
     #: noise eta_k the agent took (the credit of Barto et al.'s ASE), so that the step favours
     #: the deviation that was followed by a better outcome.
@@ -268,6 +282,15 @@ class LearnerConfig:
         self.credit.check("credit")
         self.exploration.check("exploration")
         self.selection.check("selection", len(self.agents))
+        for n, prior in enumerate(self.actor.prior):
+            where = f"actor.prior[{n}]"
+            inp = next((i for i in self.inputs if i.name == prior.input), None)
+            if inp is None:
+                raise ConfigError(f"{where}.input: no input named {prior.input!r}")
+            if not 0 <= prior.mf < len(inp.mfs):
+                raise ConfigError(f"{where}.mf: input {prior.input!r} has {len(inp.mfs)} functions")
+            if prior.agent not in self.agents:
+                raise ConfigError(f"{where}.agent: no agent named {prior.agent!r}")
         if self.seed < 0:
             raise ConfigError(f"seed: must be >= 0, got {self.seed}")
 

@@ -278,11 +278,19 @@ def make_params(cfg: LearnerConfig) -> Params:
 
 
 def make_state(cfg: LearnerConfig) -> State:
-    """A fresh state: weights at ``actor.init`` and 0, every rule firing equally."""
+    """A fresh state: weights at ``actor.init`` (plus any declared prior) and 0, every rule
+    firing equally."""
     J, K, n_mf = cfg.n_rules, len(cfg.agents), sum(len(i.mfs) for i in cfg.inputs)
     zeros = np.zeros
+    w = np.full((J, K), cfg.actor.init)
+    rules = fuzzy.rule_grid([len(inp.mfs) for inp in cfg.inputs])
+    names = [inp.name for inp in cfg.inputs]
+    for prior in cfg.actor.prior:  # rules using the function get the agent's prior weight
+        i = names.index(prior.input)
+        offset = sum(len(inp.mfs) for inp in cfg.inputs[:i])
+        w[rules[:, i] == offset + prior.mf, cfg.agents.index(prior.agent)] += prior.weight
     return State(
-        w=np.full((J, K), cfg.actor.init), v=zeros((J, K)), g_prev=zeros((J, K)),
+        w=w, v=zeros((J, K)), g_prev=zeros((J, K)),
         g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J),
         e=zeros((J, K)), x=zeros(len(cfg.inputs)), mu=zeros(n_mf), p=zeros(K), p_old=zeros(K),
         r=zeros(K), rbar=zeros(K), P=zeros(K), sigma=zeros(K), eta=zeros(K),

@@ -212,9 +212,9 @@ class GpfrlNode(Node):
             self.pub_trial.publish(UInt64(data=self.trial))
             u = self.learner.reset(state)
         elif self.task.failed(state):
+            # the plant publishes the failing state, then (unasked) the next trial's start
             self._learn(state, -1.0, terminal=True)
             self.after_failure = True
-            self.pub_cmd.publish(Float64(data=0.0))  # keeps a lock-step plant stepping
             return
         else:
             u = self._learn(state, 0.0)

@@ -52,6 +52,8 @@ class KheperaTaskConfig:
     progress: float = 0.0
     #: Subtracted per step: turning x |left - right| / (2 max), against spinning in place.
     turning: float = 0.0
+    #: The agents (indices) that receive the progress and turning terms; empty: every agent.
+    progress_agents: tuple[int, ...] = ()
     #: Largest wheel speed (m/s); the learner's output is scaled so that eq. 6.7's
     #: (Vmax / 2) * v reaches it (appendix D: 12000 firmware units, about 0.083 m/s).
     max_wheel_speed: float = 0.0833
@@ -69,6 +71,8 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.headings_deg: needs the ring sensors' headings")
         if not 0.0 < self.threshold <= 1.0:
             raise ConfigError(f"{path}.threshold: must be in (0, 1], got {self.threshold}")
+        if any(not 0 <= k < n_inputs for k in self.progress_agents):
+            raise ConfigError(f"{path}.progress_agents: agent indices are 0..{n_inputs - 1}")
         if self.max_wheel_speed <= 0.0 or self.output_scale <= 0.0:
             raise ConfigError(f"{path}: max_wheel_speed and output_scale must be > 0")
 
@@ -110,8 +114,12 @@ class KheperaAvoidance:
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
         vmax = self.cfg.max_wheel_speed
         left, right = self._last_wheels
-        r += self.cfg.progress * (left + right) / (2.0 * vmax)
-        r -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
+        bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
+        bonus -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
+        if self.cfg.progress_agents:
+            r[list(self.cfg.progress_agents)] += bonus
+        else:
+            r += bonus
         return r
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
