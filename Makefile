@@ -69,6 +69,8 @@ bench: $(BUILD_STAMP)
 	  python benchmarks/gridworld.py && \
 	  python benchmarks/khepera_sim_speed.py && \
 	  python benchmarks/driver_loop.py && \
+	  python benchmarks/khepera_learning.py && \
+	  tools/isolated python benchmarks/node_latency.py && \
 	  tools/isolated python benchmarks/recorder_throughput.py
 
 clean:

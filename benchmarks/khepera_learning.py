@@ -1,0 +1,153 @@
+"""Khepera III obstacle avoidance: the dissertation's figure (learned in about 350 steps,
+collisions ending after about 16 s; section 6.2.2.4, Fig. 6.22) over seeds and worlds.
+
+Each run drives the simulated robot (``gpfrl_sim.khepera.robot_sim.KheperaSim``, noise on)
+with the learning node's own task code (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3
+regions, rewards, eq. 6.7 wheel speeds) and learner (``GPFRL.step``), one learning step per
+50 ms control period, as the ROS graph of ``make demo`` does but without the serial link and
+DDS in between. Task files compared: ``khepera_printed`` (appendix D as printed) and
+``khepera_avoidance`` (the node's default: ``config/khepera_improved.yaml`` with a progress
+reward). Reported per run: collisions per minute, the step and time of the last collision
+(learned when no collision follows), distance travelled, forward progress (rocking makes none)
+and the distance in the last minute (standing still or spinning in place makes none).
+
+Run: ``python benchmarks/khepera_learning.py [--seeds 3] [--minutes 5] [--seed S]``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common
+
+from gpfrl_core import GPFRL
+from gpfrl_core.config import shipped_config
+from gpfrl_core.tasks import load_task_file, make_task
+from gpfrl_sim.khepera.robot_sim import KheperaSim
+from gpfrl_sim.khepera.world import load_world
+
+PERIOD = 0.05  # s per control period (one reading, one learning step, one command)
+DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
+TASKS = ("khepera_printed", "khepera_avoidance")
+
+
+def run(task_name: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
+    """One run; the metrics of the module docstring."""
+    tf = load_task_file(shipped_config(f"tasks/{task_name}"))
+    task = make_task(tf)
+    learner = GPFRL(tf.learner.replace(seed=seed))
+    sim = KheperaSim(load_world(world), seed=seed)
+    steps = round(minutes * 60.0 / PERIOD)
+    per_min = round(60.0 / PERIOD)
+    collisions: list[int] = []
+    dist_min: list[float] = []
+    last_collision_step = -1
+    seen = sim.collisions
+    distance = forward = minute_dist = 0.0
+    prev = sim.pose.copy()
+    for i in range(steps):
+        x = task.inputs(sim.sense() / 4000.0)
+        u = learner.reset(x) if i == 0 else learner.step(x, task.reward(x))
+        left, right = task.wheel_speeds(u) * sim.units_per_m_s
+        sim.set_speeds(left, right)
+        sim.advance(PERIOD, 0.01)
+        if sim.collisions != seen:
+            seen = sim.collisions
+            last_collision_step = i
+        dx, dy = sim.pose[0] - prev[0], sim.pose[1] - prev[1]
+        step = math.hypot(dx, dy)
+        distance += step
+        minute_dist += step
+        forward += dx * math.cos(prev[2]) + dy * math.sin(prev[2])
+        prev = sim.pose.copy()
+        if (i + 1) % per_min == 0:
+            collisions.append(sim.collisions - sum(collisions))
+            dist_min.append(round(minute_dist, 3))
+            minute_dist = 0.0
+    return {
+        "task": task_name, "world": world, "seed": seed, "collisions_per_minute": collisions,
+        "last_collision_step": last_collision_step,
+        "last_collision_s": (last_collision_step + 1) * PERIOD if last_collision_step >= 0 else 0.0,
+        "distance_m": round(distance, 3), "forward_m": round(forward, 3),
+        "distance_per_minute": dist_min,
+    }  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=300)
+    parser.add_argument("--seeds", type=int, default=3, help="runs per task and world (3)")
+    parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
+    parser.add_argument("--worlds", nargs="+", default=["arena", "corridor"])
+    args = parser.parse_args(argv)
+    if args.seeds < 1 or args.minutes < 1:
+        parser.error("--seeds and --minutes must be at least 1")
+    params = {"tasks": TASKS, "worlds": args.worlds, "seeds": args.seeds, "first_seed": args.seed,
+              "minutes": args.minutes, "control_period_s": PERIOD, "out": args.out}  # fmt: skip
+    _common.announce("khepera_learning", params)
+    jobs = [(t, w, args.seed + k, args.minutes) for t in TASKS for w in args.worlds
+            for k in range(args.seeds)]  # fmt: skip
+    progress = _common.Progress("runs", len(jobs))
+    t0 = time.perf_counter()
+    runs: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        for r in pool.map(run, *zip(*jobs, strict=True)):
+            runs.append(r)
+            progress.update(len(runs))
+    summary: dict[str, Any] = {}
+    for t in TASKS:
+        for w in args.worlds:
+            rs = [r for r in runs if r["task"] == t and r["world"] == w]
+            def mean(get: Any, rs: list[dict[str, Any]] = rs) -> float:
+                return float(np.mean([get(r) for r in rs]))
+
+            s = summary[f"{t}/{w}"] = {
+                "collisions_first_minute": mean(lambda r: r["collisions_per_minute"][0]),
+                "collisions_last_minute": mean(lambda r: r["collisions_per_minute"][-1]),
+                "last_collision_s_mean": mean(lambda r: r["last_collision_s"]),
+                "last_collision_step_mean": mean(lambda r: r["last_collision_step"]),
+                "distance_m_mean": mean(lambda r: r["distance_m"]),
+                "forward_m_mean": mean(lambda r: r["forward_m"]),
+                "last_minute_distance_m_mean": mean(lambda r: r["distance_per_minute"][-1]),
+                "stalled_runs": sum(r["distance_per_minute"][-1] < 0.5 for r in rs),
+            }
+            print(f"  {t:18s} {w:9s} collisions first/last minute "
+                  f"{s['collisions_first_minute']:.1f}/{s['collisions_last_minute']:.1f}, last at "
+                  f"{s['last_collision_s_mean']:.0f} s, {s['distance_m_mean']:.1f} m "
+                  f"({s['forward_m_mean']:.1f} forward), "
+                  f"stalled {s['stalled_runs']}/{len(rs)}")  # fmt: skip
+    results = {"benchmark": "khepera_learning", "parameters": params, "dissertation": DISSERTATION,
+               "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}  # fmt: skip
+    path = _common.write_results(args.out, results)
+    plt = _common.pyplot()
+    fig, axes = plt.subplots(
+        1, len(args.worlds), figsize=(5 * len(args.worlds), 3.6), squeeze=False
+    )
+    for ax, w in zip(axes[0], args.worlds, strict=True):
+        for t, colour in zip(TASKS, ("tab:gray", "tab:blue"), strict=True):
+            rs = [r for r in runs if r["task"] == t and r["world"] == w]
+            mean = np.mean([r["collisions_per_minute"] for r in rs], axis=0)
+            dist = np.mean([r["distance_per_minute"] for r in rs], axis=0)
+            minutes = np.arange(1, len(mean) + 1)
+            ax.plot(minutes, mean, "o-", color=colour, label=f"{t}: collisions")
+            ax.plot(minutes, dist, "s--", color=colour, label=f"{t}: metres")
+        ax.set_title(f"{w}: mean of {args.seeds} runs")
+        ax.set_xlabel("simulated minute")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(args.out / "khepera_learning.png", dpi=110)
+    plt.close(fig)
+    print(f"khepera_learning: wrote {path} and khepera_learning.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
