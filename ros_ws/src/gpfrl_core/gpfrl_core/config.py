@@ -320,11 +320,8 @@ class LearnerConfig:
         return LearnerConfig.from_dict(data)
 
 
-def load_config(source: str | Path | Mapping[str, Any]) -> LearnerConfig:
-    """Read a configuration from a YAML file (path) or a mapping, and validate it."""
-    if isinstance(source, Mapping):
-        return LearnerConfig.from_dict(source)
-    path = Path(source)
+def read_yaml_mapping(path: Path) -> Mapping[str, Any]:
+    """The mapping at the top of a YAML file, or a ConfigError naming the file."""
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
@@ -333,6 +330,15 @@ def load_config(source: str | Path | Mapping[str, Any]) -> LearnerConfig:
         raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
     if not isinstance(data, Mapping):
         raise ConfigError(f"{path}: expected a mapping at the top level")
+    return data
+
+
+def load_config(source: str | Path | Mapping[str, Any]) -> LearnerConfig:
+    """Read a configuration from a YAML file (path) or a mapping, and validate it."""
+    if isinstance(source, Mapping):
+        return LearnerConfig.from_dict(source)
+    path = Path(source)
+    data = read_yaml_mapping(path)
     try:
         return LearnerConfig.from_dict(data)
     except ConfigError as exc:

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from gpfrl_core.config import (
@@ -23,6 +22,7 @@ from gpfrl_core.config import (
     _build,
     _choices,
     load_config,
+    read_yaml_mapping,
     shipped_config,
 )
 
@@ -254,12 +254,7 @@ def load_task_file(source: str | Path | Mapping[str, Any]) -> TaskFile:
         path = Path(source)
         base = path.parent
         where = str(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise ConfigError(f"{path}: cannot read ({exc.strerror})") from exc
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
+        data = read_yaml_mapping(path)
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where}: expected a mapping at the top level")
     unknown = sorted(set(data) - {"task", "learner", "settings"})

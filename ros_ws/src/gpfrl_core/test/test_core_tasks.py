@@ -81,3 +81,38 @@ def test_cartpole_and_dc_motor_tasks() -> None:
     assert not dc.failed()  # IAE 1.5 < 5.85, ITAE 0.2 < 0.585
     dc.inputs(0.0, 1.0)  # a second at 90 degrees of error
     assert dc.failed()
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"task": "hover", "learner": "cartpole"}, r"task: 'hover' is not one of"),
+        ({"task": "cartpole", "learner": "cartpole", "extra": 1}, r"extra: unknown key"),
+        ({"task": "cartpole", "learner": 3}, r"learner: a configuration name"),
+        ({"task": "cartpole", "learner": "cartpole", "settings": {"x_limit": -1.0}},
+         r"x_limit, theta_limit_deg and force_max must be > 0"),
+        ({"task": "khepera_avoidance", "learner": "khepera_avoidance",
+          "settings": {"regions_deg": [0.0, 90.0]}}, r"settings.regions_deg: the learner has 4"),
+        ({"task": "khepera_avoidance", "learner": "khepera_avoidance",
+          "settings": {"progress_agents": [7]}}, r"progress_agents: agent indices are 0..3"),
+    ],
+)  # fmt: skip
+def test_task_file_errors_name_the_key(data: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        load_task_file(data)
+
+
+def test_declared_prior_adds_to_the_rules_that_use_the_function() -> None:
+    from gpfrl_core import GPFRL, load_config
+    from gpfrl_core.config import shipped_config
+
+    cfg = load_config(shipped_config("khepera_improved"))
+    learner = GPFRL(cfg)
+    front_near = learner.params.rules[:, 0] == 1
+    np.testing.assert_array_equal(learner.w[front_near, 3], 1.0)  # turn_right when front near
+    np.testing.assert_array_equal(learner.w[~front_near, 3], 0.0)
+    np.testing.assert_array_equal(learner.w[:, :3], 0.0)
+    bad = cfg.to_dict()
+    bad["actor"]["prior"] = [{"input": "top", "mf": 1, "agent": "forward", "weight": 1.0}]
+    with pytest.raises(ValueError, match=r"actor.prior\[0\].input: no input named 'top'"):
+        load_config(bad)
