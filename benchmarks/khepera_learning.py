@@ -60,6 +60,7 @@ def run(task_name: str, world: str, seed: int, minutes: float) -> dict[str, Any]
         left, right = task.wheel_speeds(u) * sim.units_per_m_s
         sim.set_speeds(left, right)
         sim.advance(PERIOD, 0.01)
+        task.measured_wheels(np.array(sim.wheel_speeds()) / sim.units_per_m_s)  # as E reports
         if sim.collisions != seen:
             seen = sim.collisions
             last_collision_step = i

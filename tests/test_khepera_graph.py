@@ -44,9 +44,9 @@ def test_the_learned_robot_stops_colliding_and_travels(demo_run) -> None:
 def test_the_policy_is_saved_and_loads(demo_run) -> None:
     from gpfrl_core import GPFRL
 
-    out, _ = demo_run
+    out, summary = demo_run
     learner = GPFRL.load(out / "policy.npz")
-    readings = MINUTES * 60.0 / 0.05  # one learning step per reading the learner received
+    readings = summary["sim_seconds"] / 0.05  # one learning step per reading it received
     assert readings / 3 <= learner.steps <= readings  # (best-effort readings drop under load)
 
 

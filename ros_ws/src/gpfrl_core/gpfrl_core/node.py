@@ -4,8 +4,9 @@ It runs one task (parameter ``task``) with the GPFRL learner of that task's file
 ``config``, default the shipped ``config/tasks/<task>.yaml``):
 
 * ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
-  the driver's order, sensor-data QoS) in, ``wheel_cmd`` (std_msgs/Float64MultiArray [left,
-  right] in m/s, reliable) out, one command per reading;
+  the driver's order, sensor-data QoS) and ``wheel_speed`` (std_msgs/Float64MultiArray, the
+  measured [left, right] m/s, for the progress reward) in, ``wheel_cmd``
+  (std_msgs/Float64MultiArray [left, right] in m/s, reliable) out, one command per reading;
 * ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``) in,
   ``cartpole/force`` (std_msgs/Float64, N) out;
 * ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``) and
@@ -118,6 +119,10 @@ class GpfrlNode(Node):
             self.create_subscription(
                 Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
             )
+            self.create_subscription(
+                Float64MultiArray, "wheel_speed",
+                lambda msg: self.task.measured_wheels(msg.data), qos_profile_sensor_data,
+            )  # fmt: skip
         elif isinstance(self.task, CartPoleBalance):
             self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
             self.create_subscription(JointState, "cartpole/state", self.on_cartpole, RELIABLE)

@@ -54,6 +54,10 @@ class KheperaTaskConfig:
     turning: float = 0.0
     #: The agents (indices) that receive the progress and turning terms; empty: every agent.
     progress_agents: tuple[int, ...] = ()
+    #: measured: the progress terms use the wheel speeds the robot reports (the driver's
+    #: ``wheel_speed``: a robot stalled against an obstacle earns nothing), falling back to the
+    #: commanded ones until a report arrives; commanded: always the last command.
+    progress_from: str = field(default="measured", metadata=_choices("measured", "commanded"))
     #: Largest wheel speed (m/s); the learner's output is scaled so that eq. 6.7's
     #: (Vmax / 2) * v reaches it (appendix D: 12000 firmware units, about 0.083 m/s).
     max_wheel_speed: float = 0.0833
@@ -94,6 +98,13 @@ class KheperaAvoidance:
             raise ConfigError("khepera: a region has no sensor within 90 degrees")
         self.weights = weights / weights.sum(axis=1, keepdims=True)
         self._last_wheels = np.zeros(2)
+        self._measured: NDArray[np.float64] | None = None
+
+    def measured_wheels(self, wheels: ArrayLike) -> None:
+        """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms."""
+        arr = np.asarray(wheels, dtype=np.float64)
+        if arr.shape == (2,) and np.all(np.isfinite(arr)):
+            self._measured = arr
 
     @property
     def n_sensors(self) -> int:
@@ -113,7 +124,8 @@ class KheperaAvoidance:
         r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
         vmax = self.cfg.max_wheel_speed
-        left, right = self._last_wheels
+        use_measured = self.cfg.progress_from == "measured" and self._measured is not None
+        left, right = self._measured if use_measured else self._last_wheels
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
         bonus -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
         if self.cfg.progress_agents:

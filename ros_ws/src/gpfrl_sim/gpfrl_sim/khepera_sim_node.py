@@ -117,6 +117,8 @@ class KheperaSimNode(Node):
         noise = declare(self, "noise", True, "sensor noise on (the response table's sd)")
         braitenberg_speed = declare(self, "braitenberg_speed", 8000.0, "cruise speed of the "
                                     "Braitenberg mode (firmware units)", minimum=0.0)  # fmt: skip
+        wheels_slip = declare(self, "wheels_slip", False, "against an obstacle the wheels "
+                              "slip (E, R: the commanded motion) instead of stalling")  # fmt: skip
         self.faults: dict[str, Any] = {}
         for name, (default, description, checks) in FAULTS.items():
             self.faults[name] = declare(self, name, default, description, read_only=False,
@@ -128,7 +130,8 @@ class KheperaSimNode(Node):
         except WorldError as error:
             raise ParameterError(f"parameter 'world': {error}") from None
         params = KheperaSimParams(firmware_version=version, noise=noise,
-                                  braitenberg_speed=braitenberg_speed)  # fmt: skip
+                                  braitenberg_speed=braitenberg_speed,
+                                  wheels_slip=wheels_slip)  # fmt: skip
         try:
             self.sim = KheperaSim(world, params, seed=seed)
         except ValueError as error:

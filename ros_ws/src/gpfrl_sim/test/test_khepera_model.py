@@ -134,10 +134,19 @@ def test_collisions_stop_at_the_wall_and_never_pass_through() -> None:
     assert max(xs) <= 0.5 - RADIUS + 1e-9
     assert xs[-1] == pytest.approx(0.5 - RADIUS, abs=1e-6)  # touching
     assert sim.collisions == 1 and sim.in_contact
-    # the encoders count the wheels (slipping), the body stays
-    assert sim.encoder_counts()[0] > 4 * 0.27 / (math.pi * 0.041) * 2764
+    # the wheels stall with the body: E reports no motion, R counts only the way to the wall
+    assert sim.wheel_speeds() == (0, 0)
+    to_wall = (0.5 - RADIUS) / (math.pi * 0.041) * 2764
+    assert sim.encoder_counts()[0] == pytest.approx(to_wall, abs=2)
     sim.set_speeds(-20000, -20000)  # backing off is free
     sim.step(0.1)
+    assert sim.wheel_speeds() == (-20000, -20000)
+    slipping = KheperaSim(wall_world(0.5), KheperaSimParams(noise=False, wheels_slip=True))
+    slipping.set_speeds(40000, 40000)
+    slipping.advance(4.0, 0.02)
+    # with wheels_slip the encoders count the commanded motion while the body stays
+    assert slipping.wheel_speeds() == (40000, 40000)
+    assert slipping.encoder_counts()[0] > 4 * 0.27 / (math.pi * 0.041) * 2764
     assert sim.pose[0] < 0.5 - RADIUS - 0.01 and not sim.in_contact
     sim.set_speeds(20000, 20000)
     sim.advance(1.0, 0.02)

@@ -14,7 +14,8 @@ Model:
   wall, box or cylinder than its radius is cut (by bisection) where it touches, and the
   translation stops for the rest of the step; turning on the spot is always possible (the
   body is round). ``collisions`` counts the steps that start a contact. The wheels keep their
-  commanded speed when blocked (they slip), so the encoders (``R``) count commanded motion.
+  motion the body made when blocked (they stall; ``wheels_slip`` makes them slip instead, then
+  ``E`` and ``R`` report the commanded motion).
 * Ring IR sensors (0-8): each casts ``ir_rays`` rays over ``IR_FIELD_OF_VIEW`` against the
   world; a ray at distance d reads ``ir_reading(d)`` (the response table, linearly
   interpolated), side rays scaled by ``ir_side_gain``; the sensor reports the largest ray
@@ -162,6 +163,9 @@ class KheperaSimParams:
     noise: bool = True
     max_substep: float = 0.005  # m of travel per collision check
     braitenberg_speed: float = 8000.0  # firmware units, the Braitenberg mode's cruise speed
+    #: Against an obstacle the wheels slip (E and R report the commanded motion) when True;
+    #: when False (default) they stall as the body does: E and R report the motion made.
+    wheels_slip: bool = False
 
     def validate(self) -> None:
         if self.body_radius <= 0 or self.wheel_base <= 0 or self.max_substep <= 0:
@@ -210,7 +214,8 @@ class KheperaSim:
                              f"world {self.world.name!r} (clearance {room:.3f} m < radius "
                              f"{self.params.body_radius:.3f} m)")  # fmt: skip
         self.pose = np.array([x, y, math.atan2(math.sin(yaw), math.cos(yaw))])
-        self.speeds = np.zeros(2)  # firmware units, left and right
+        self.speeds = np.zeros(2)  # firmware units, left and right, commanded
+        self.measured = np.zeros(2)  # firmware units, what the wheels did in the last step
         self.encoders = np.zeros(2)  # pulses (float; ``R`` rounds)
         self.time = 0.0
         self.collisions = 0
@@ -231,6 +236,7 @@ class KheperaSim:
     def _set(self, left: float, right: float) -> None:
         self.speeds[0] = min(max(float(left), -SPEED_MAX_UNITS), SPEED_MAX_UNITS)
         self.speeds[1] = min(max(float(right), -SPEED_MAX_UNITS), SPEED_MAX_UNITS)
+        self.measured[:] = self.speeds  # the speed controller follows at once
 
     def set_braitenberg(self, mode: int) -> None:
         """``A``: 0 Braitenberg on the IR sensors, 1 on the ultrasound (not modelled: the IR
@@ -255,12 +261,22 @@ class KheperaSim:
             base = self.params.braitenberg_speed
             self._set(base * (1.0 + BRAITENBERG_LEFT @ s), base * (1.0 + BRAITENBERG_RIGHT @ s))
         v = self.speeds / self.units_per_m_s
+        before = self.pose.copy()
         blocked = move(self.pose, v[0], v[1], dt, self.params.wheel_base,
                        self.params.body_radius, self.world.segments, self.world.circles,
                        self.params.max_substep)  # fmt: skip
         if blocked and not self.in_contact:
             self.collisions += 1
         self.in_contact = bool(blocked)
+        if blocked and not self.params.wheels_slip:
+            # the wheels made the body's motion: its advance along the heading and its turn
+            advance = ((self.pose[0] - before[0]) * math.cos(before[2])
+                       + (self.pose[1] - before[1]) * math.sin(before[2])) / dt  # fmt: skip
+            turn = math.atan2(math.sin(self.pose[2] - before[2]),
+                              math.cos(self.pose[2] - before[2])) / dt  # fmt: skip
+            half = 0.5 * turn * self.params.wheel_base
+            v = np.array([advance - half, advance + half])
+        self.measured = v * self.units_per_m_s
         self.encoders += v * dt / (math.pi * WHEEL_DIAMETER) * ENCODER_COUNTS_PER_TURN
         self.time += dt
         self.steps += 1
@@ -300,8 +316,9 @@ class KheperaSim:
         return round(self.encoders[0]), round(self.encoders[1])
 
     def wheel_speeds(self) -> tuple[int, int]:
-        """Current wheel speeds in firmware units (``E``)."""
-        return round(self.speeds[0]), round(self.speeds[1])
+        """Wheel speeds of the last step in firmware units (``E``): the commanded ones, or the
+        motion the body made when an obstacle stalled it (unless ``wheels_slip``)."""
+        return round(self.measured[0]), round(self.measured[1])
 
 
 __all__ = ["GROUND", "RING", "KheperaSim", "KheperaSimParams", "move", "sense"]
