@@ -6,11 +6,12 @@ It runs one task (parameter ``task``) with the GPFRL learner of that task's file
 * ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
   the driver's order, sensor-data QoS) in, ``wheel_cmd`` (std_msgs/Float64MultiArray [left,
   right] in m/s, reliable) out, one command per reading;
-* ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``) in,
+* ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``;
+  reliable, transient-local as the plant publishes it) in,
   ``cartpole/force`` (std_msgs/Float64, N) out;
 * ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``) and
-  ``dc_motor/reference`` (std_msgs/Float64, rad) in, ``dc_motor/voltage`` (std_msgs/Float64, V)
-  out.
+  ``dc_motor/reference`` (std_msgs/Float64, rad) in (both reliable, transient-local),
+  ``dc_motor/voltage`` (std_msgs/Float64, V) out.
 
 It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
 reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
@@ -23,16 +24,19 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
@@ -48,6 +52,11 @@ from gpfrl_core.tasks import (
 )
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# The plants' state and reference topics (gpfrl_sim's cartpole_sim, dc_motor_sim) are
+# transient-local: a controller that subscribes after the plant started still receives its
+# initial state, without which a lockstep plant (one step per command) never starts.
+PLANT_STATE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 
 
 def default_policy_file(task: str) -> Path:
@@ -120,13 +129,14 @@ class GpfrlNode(Node):
             )
         elif isinstance(self.task, CartPoleBalance):
             self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
-            self.create_subscription(JointState, "cartpole/state", self.on_cartpole, RELIABLE)
+            self.create_subscription(JointState, "cartpole/state", self.on_cartpole, PLANT_STATE)
         else:
             self.pub_cmd = self.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
             self.reference: float | None = None
             self.last_stamp: float | None = None
-            self.create_subscription(Float64, "dc_motor/reference", self.on_reference, RELIABLE)
-            self.create_subscription(JointState, "dc_motor/state", self.on_dc_motor, RELIABLE)
+            self.pending_state: JointState | None = None  # a state that came before a reference
+            self.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
+            self.create_subscription(JointState, "dc_motor/state", self.on_dc_motor, PLANT_STATE)
         if self.save_period > 0.0:
             self.create_timer(self.save_period, self.save)
         if table_period > 0.0:
@@ -229,10 +239,16 @@ class GpfrlNode(Node):
             delta = abs(ref - (self.reference if self.reference is not None else 0.0))
             self.task.restart(ref, delta)
             self.reference = ref
+        if self.pending_state is not None:  # the (initial) state arrived first: act on it now
+            state, self.pending_state = self.pending_state, None
+            self.on_dc_motor(state)
 
     def on_dc_motor(self, msg: JointState) -> None:
         """DC motor: error inputs, IAE/ITAE failure, learn, publish the voltage."""
-        if self.reference is None or not msg.position or not math.isfinite(msg.position[0]):
+        if not msg.position or not math.isfinite(msg.position[0]):
+            return
+        if self.reference is None:
+            self.pending_state = msg  # answered once the reference arrives
             return
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         dt = 0.0 if self.last_stamp is None else max(0.0, stamp - self.last_stamp)
@@ -278,20 +294,32 @@ def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
+    """Run until SIGINT or SIGTERM, save the policy, exit 0 (2 for a bad parameter).
+
+    The signals only set an event that the spin loop checks between callbacks: rclpy's own
+    handler shut the context down under a running callback, so a busy node (learning in
+    lockstep with a plant) died with RCLError instead of exiting 0."""
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = GpfrlNode()
     except ValueError as exc:
         print(f"gpfrl_node: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+    except ExternalShutdownException:
         pass
     finally:
         node.save()
         print(f"gpfrl_node: saved the policy to {node.policy_file}", file=sys.stderr)
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -116,7 +116,13 @@ def test_cartpole_task_ends_a_trial_on_failure(
     trials: list = []
     io.create_subscription(Float64, "cartpole/force", forces.append, 10)
     io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
-    pub = io.create_publisher(JointState, "cartpole/state", 10)
+    # the plant's QoS (gpfrl_sim.plant_node.STATE_QOS): the node's subscription is
+    # transient-local, which a volatile publisher does not match
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    state_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    pub = io.create_publisher(JointState, "cartpole/state", state_qos)
     wait_for_subscriber(io, f"{ns}/cartpole/state")
     wait_for_publisher(io, f"{ns}/cartpole/force")
     upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])

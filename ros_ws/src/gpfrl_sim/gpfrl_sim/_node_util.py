@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,
@@ -72,22 +75,33 @@ def declare(
 
 def run(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """Initialise rclpy, build the node and spin it until SIGINT or SIGTERM; exit code 0 then,
-    2 for a bad parameter (its message on stderr)."""
-    rclpy.init(args=args)
+    2 for a bad parameter (its message on stderr).
+
+    The signals only set an event that the spin loop checks between callbacks (rclpy's own
+    handler shuts the context down under a running callback: a busy node, e.g. a lockstep plant
+    answering a fast controller, then died with RCLError or hung instead of exiting 0)."""
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         try:
             node = factory()
         except (ParameterError, ValueError) as error:
             print(f"{name}: {error}", file=sys.stderr, flush=True)
             return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
         try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
+            while not stop.is_set() and rclpy.ok():
+                executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
             pass
         finally:
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+            executor.shutdown()
             node.destroy_node()
     finally:
         rclpy.try_shutdown()
