@@ -4,8 +4,9 @@
 #     tools/ros2run khepera_driver khepera_driver --ros-args -p port:=/dev/ttyUSB0
 #
 # Numbers are SI (m, m/s, s) except where the firmware's own units are named. Floating-point
-# parameters accept integers too (rate_hz: 20).
-khepera_driver:
+# parameters accept integers too (rate_hz: 20). `/**` applies the file to the node whatever its
+# name and namespace.
+/**:
   ros__parameters:
     # Serial port or pyserial URL: /dev/rfcomm0 (Bluetooth, `rfcomm bind`), /dev/ttyUSB0
     # (USB-serial cable), socket://host:port (a serial-to-TCP bridge), a pseudo-terminal.

@@ -355,7 +355,7 @@ def test_the_yaml_file_documents_every_parameter_with_its_default() -> None:
 
     path = Path(__file__).resolve().parents[1] / "config" / "khepera_driver.yaml"
     text = path.read_text()
-    values = yaml.safe_load(text)["khepera_driver"]["ros__parameters"]
+    values = yaml.safe_load(text)["/**"]["ros__parameters"]
     assert values == {name: default for name, (default, _) in PARAMETERS.items()}
     lines = text.splitlines()
     for name in PARAMETERS:  # each is preceded by a comment

@@ -1,0 +1,31 @@
+# Parameters of the gpfrl_node node (gpfrl_core), with their defaults (read at start).
+#
+#     ros2 run gpfrl_core gpfrl_node --ros-args --params-file <this file> -p task:=cartpole
+#     tools/ros2run gpfrl_core gpfrl_node --ros-args --params-file <this file>
+#
+# Not a learner configuration: those are the other files of this folder (cartpole.yaml, ...)
+# and config/tasks/<task>.yaml, which `config` names. `/**` applies the file to the node
+# whatever its name and namespace. Like every node it also has the
+# rclpy parameters use_sim_time (false) and start_type_description_service (true).
+/**:
+  ros__parameters:
+    # The task: khepera_avoidance (ir/proximity in, wheel_cmd out), cartpole
+    # (cartpole/state in, cartpole/force out) or dc_motor (dc_motor/state and
+    # dc_motor/reference in, dc_motor/voltage out).
+    task: khepera_avoidance
+    # Task file (YAML): the learner configuration and the task's own settings. Empty: the
+    # shipped share/gpfrl_core/config/tasks/<task>.yaml. Its task must be `task`.
+    config: ""
+    # true: learn online (critic and actor updates, exploration); false: freeze the policy and
+    # only exploit it (a policy learned in the simulator, on the real robot).
+    learning: true
+    # The learned policy (.npz): loaded at start when it exists, saved there (atomically) every
+    # save_period seconds and on shutdown. Empty: $ROS_HOME/gpfrl/<task>_policy.npz
+    # (~/.ros/gpfrl/... when ROS_HOME is not set).
+    policy_file: ""
+    # Seconds between saves of the policy; 0: on shutdown only.
+    save_period: 30.0
+    # Seed of the learner (exploration); -1: the configuration's own.
+    seed: -1
+    # Seconds between gpfrl/rule_table messages (the rule-action probabilities); 0: never.
+    table_period: 1.0

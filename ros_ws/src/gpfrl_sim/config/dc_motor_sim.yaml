@@ -1,0 +1,31 @@
+# Parameters of the dc_motor_sim node (gpfrl_sim), with their defaults (all read-only: set them
+# at start): the geared DC motor and lever, dc_motor/voltage (V) in, dc_motor/state and the
+# square-wave dc_motor/reference out.
+#
+#     ros2 run gpfrl_sim dc_motor_sim --ros-args --params-file <this file> -p lockstep:=true
+#
+# `/**` applies the file to the node whatever its name and namespace. Like every node it also has the
+# rclpy parameters use_sim_time (false) and start_type_description_service (true).
+/**:
+  ros__parameters:
+    # true: every command received advances the plant exactly one step (control_every Euler
+    # steps) and publishes one state (dc_motor.launch.py sets it); false: real time.
+    lockstep: false
+    # Simulated seconds per wall second in real-time mode. > 0.
+    real_time_factor: 1.0
+    # State messages per wall second in real-time mode. > 0.
+    rate: 50.0
+    # Publish the plant's time on /clock.
+    publish_clock: false
+    # Plant Euler steps (of tau) per step, one voltage held over them. >= 1.
+    control_every: 10
+    # Euler step, s. > 0.
+    tau: 1.0e-05
+    # Motor turns per output turn. > 0.
+    gear_ratio: 40.0
+    # Voltage limit, V: commands are clamped to +-this. > 0.
+    v_max: 24.0
+    # Reference level, rad (pi/2), inverted every reference_period.
+    reference_amplitude: 1.5707963267948966
+    # Seconds between inversions of the reference. > 0.
+    reference_period: 1.5
