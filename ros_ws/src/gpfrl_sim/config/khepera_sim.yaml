@@ -40,6 +40,9 @@
     noise: true
     # Cruise speed of the firmware's Braitenberg mode (A command), firmware speed units. >= 0.
     braitenberg_speed: 8000.0
+    # Against an obstacle the wheels slip (E and R report the commanded motion) when true;
+    # false: they stall as the body does (E and R report the motion made).
+    wheels_slip: false
     # Faults on demand. Extra delay before every reply, s. >= 0.
     fault_latency: 0.0
     # Plus a uniform random delay in [0, this] s. >= 0.
