@@ -193,8 +193,11 @@ class ExplorationConfig:
     scale: float = 1.0
     #: |eta| limited to clip (appendix A: 1); null for none.
     clip: float | None = None
-    #: Width of the constant generator.
+    #: Width of the constant generator, and the largest of predicted_failure.
     sigma0: float = 0.0
+    #: predicted_failure explores as the critic's prediction falls below this (0: only where
+    #: it predicts failure; a task that rewards progress can explore where progress stops).
+    baseline: float = 0.0
 
     def check(self, path: str) -> None:
         if self.clip is not None and self.clip <= 0.0:

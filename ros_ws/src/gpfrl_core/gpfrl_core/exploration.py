@@ -18,7 +18,7 @@ NOISE_TABLE = 2  # Table 5.1: 2 / (1 + e^(-2 P_k)) - 1
 NOISE_GRID = 3  # appendix A: 2 logsig(p_k) - 1
 NOISE_CARTPOLE = 4  # appendix B: 1 / (1 + e^(2 p_k))   (the code then divides the noise by 10)
 NOISE_CONSTANT = 5  # a fixed width sigma0
-NOISE_PREDICTED_FAILURE = 6  # sigma0 * clip(-p_k, 0, 1): wide where the critic expects failure
+NOISE_PREDICTED_FAILURE = 6  # sigma0 clip(baseline - p_k, 0, 1): wide where little is expected
 
 NOISE_WIDTHS = {
     "none": NOISE_NONE,
@@ -32,8 +32,9 @@ NOISE_WIDTHS = {
 
 
 @kernel
-def noise_width(kind: int, p: float, P: float, sigma0: float) -> float:
-    """Eq. 5.8 and its variants: the width sigma_k from ``p_k`` or ``P_k`` (see the kinds)."""
+def noise_width(kind: int, p: float, P: float, sigma0: float, baseline: float = 0.0) -> float:
+    """Eq. 5.8 and its variants: the width sigma_k from ``p_k`` or ``P_k`` (see the kinds);
+    ``baseline`` is the prediction below which ``predicted_failure`` starts exploring."""
     if kind == NOISE_TEXT:
         return 1.0 / (1.0 + math.exp(-2.0 * p))
     if kind == NOISE_TABLE:
@@ -45,7 +46,7 @@ def noise_width(kind: int, p: float, P: float, sigma0: float) -> float:
     if kind == NOISE_CONSTANT:
         return sigma0
     if kind == NOISE_PREDICTED_FAILURE:
-        return sigma0 * min(1.0, max(0.0, -p))
+        return sigma0 * min(1.0, max(0.0, baseline - p))
     return 0.0
 
 

@@ -73,6 +73,7 @@ class Params(NamedTuple):
     noise_scale: float
     noise_clip: float
     sigma0: float
+    noise_baseline: float
     selection: int
     behaviours: NDArray[np.float64]  # (K, n_out)
     gain: float
@@ -195,7 +196,9 @@ def act_kernel(c: Params, s: State, rng: np.random.Generator) -> int:
     actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
     actor.action_probabilities(s.M, s.rho, s.P)
     for k in range(s.P.shape[0]):
-        s.sigma[k] = exploration.noise_width(c.noise_kind, s.p_old[k], s.P[k], c.sigma0)
+        s.sigma[k] = exploration.noise_width(
+            c.noise_kind, s.p_old[k], s.P[k], c.sigma0, c.noise_baseline
+        )
         z = rng.standard_normal() if c.noise_kind != exploration.NOISE_NONE else 0.0
         s.eta[k] = exploration.noise(s.sigma[k], z, c.noise_scale, c.noise_clip)
     uniform = rng.random() if c.selection == selection.ARGMAX_THRESHOLD else 0.0
@@ -266,6 +269,7 @@ def make_params(cfg: LearnerConfig) -> Params:
         noise_scale=cfg.exploration.scale,
         noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,
         sigma0=cfg.exploration.sigma0,
+        noise_baseline=cfg.exploration.baseline,
         selection=selection.SELECTIONS[sel.kind],
         behaviours=behaviours,
         gain=sel.gain,

@@ -217,6 +217,9 @@ def test_noise_widths_at_zero_and_their_direction() -> None:
     assert w(exploration.NOISE_PREDICTED_FAILURE, -0.5, 0.0, 0.2) == pytest.approx(0.1)
     assert w(exploration.NOISE_PREDICTED_FAILURE, -3.0, 0.0, 0.2) == 0.2
     assert w(exploration.NOISE_PREDICTED_FAILURE, 0.7, 0.0, 0.2) == 0.0
+    # with a baseline it explores where the prediction falls below it (progress stopped)
+    assert w(exploration.NOISE_PREDICTED_FAILURE, 1.0, 0.0, 0.2, 1.5) == pytest.approx(0.1)
+    assert w(exploration.NOISE_PREDICTED_FAILURE, 2.0, 0.0, 0.2, 1.5) == 0.0
 
 
 def test_noise_scale_and_clip() -> None:

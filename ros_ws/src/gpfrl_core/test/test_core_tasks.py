@@ -60,8 +60,11 @@ def test_per_region_rewards_and_the_progress_terms() -> None:
     np.testing.assert_allclose(r, 0.5 * 0.75 - 0.2 * 0.25)
     task.measured_wheels([0.0, 0.0])  # the robot reports it did not move: stalled
     np.testing.assert_allclose(task.reward(np.zeros(4)), 0.0)
-    commanded = KheperaAvoidance(KheperaTaskConfig(progress=0.5, max_wheel_speed=0.1,
-                                                   output_scale=1.0, progress_from="commanded"))
+    commanded = KheperaAvoidance(
+        KheperaTaskConfig(
+            progress=0.5, max_wheel_speed=0.1, output_scale=1.0, progress_from="commanded"
+        )
+    )
     commanded.wheel_speeds([1.0, 1.0])
     commanded.measured_wheels([0.0, 0.0])
     np.testing.assert_allclose(commanded.reward(np.zeros(4)), 0.5)
