@@ -34,6 +34,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from gpfrl_core import performance
 from gpfrl_core._jit import kernel
 from gpfrl_core.learner import (
     Params,
@@ -73,17 +74,14 @@ class TaskParams(NamedTuple):
 
 @kernel
 def thresholds(delta: float, t: TaskParams) -> tuple:
-    """Eq. 6.23 and 6.24: (IAE_max, ITAE_max) after a reference change of ``delta`` degrees."""
-    iae_max = t.iae_base + delta * delta / t.iae_jump_div
-    return iae_max, iae_max / t.itae_div
+    """Eq. 6.23 and 6.24 with the task's constants (``gpfrl_core.performance``)."""
+    return performance.iae_limits(delta, t.iae_base, t.iae_jump_div, t.itae_div)
 
 
 @kernel
 def failed(iae: float, itae: float, iae_max: float, itae_max: float, t: TaskParams) -> bool:
-    """Eq. 6.25's failure: ITAE and/or IAE at or over their thresholds (code: or)."""
-    if t.fail_on_both:
-        return itae >= itae_max and iae >= iae_max
-    return itae >= itae_max or iae >= iae_max
+    """Eq. 6.25's failure with the task's reading (``gpfrl_core.performance``)."""
+    return performance.index_failed(iae, itae, iae_max, itae_max, t.fail_on_both)
 
 
 @kernel

@@ -127,7 +127,7 @@ def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
-def monitor(w: Watch, minutes: float, stop_event: threading.Event, domain_ready: threading.Event,
+def monitor(w: Watch, minutes: float, stop_event: threading.Event,
             procs: dict[str, subprocess.Popen[bytes]]) -> None:  # fmt: skip
     """Spin a monitor node until ``minutes`` simulated minutes have passed."""
     import rclpy
@@ -165,7 +165,6 @@ def monitor(w: Watch, minutes: float, stop_event: threading.Event, domain_ready:
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()  # every callback, as fast as they come; the loop below only watches
-    domain_ready.set()
     goal = minutes * 60.0
     t0 = time.monotonic()
     try:
@@ -233,7 +232,6 @@ def main(argv: list[str] | None = None) -> int:
     procs: dict[str, subprocess.Popen[bytes]] = {}
     watch = Watch()
     stop_event = threading.Event()
-    ready = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop_event.set())
     code = 0
     try:
@@ -248,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
             time.sleep(0.1)
         driver_log = logs / "khepera_driver.log"
         procs["khepera_driver"] = start(commands["khepera_driver"], driver_log, env)
-        monitor(watch, args.minutes, stop_event, ready, procs)
+        monitor(watch, args.minutes, stop_event, procs)
     except KeyboardInterrupt:
         print("\nkhepera_demo: interrupted; stopping the graph", file=sys.stderr)
     except (RuntimeError, FileNotFoundError) as exc:

@@ -15,21 +15,10 @@ from __future__ import annotations
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
-from launch_ros.substitutions import FindPackageShare
 
-
-def config(package: str, name: str) -> PathJoinSubstitution:
-    """The installed parameter file ``share/<package>/config/<name>.yaml``."""
-    return PathJoinSubstitution([FindPackageShare(package), "config", f"{name}.yaml"])
-
-
-def arg(name: str, value_type: type) -> ParameterValue:
-    """Launch argument ``name`` as a parameter value of ``value_type`` (so that "" stays a
-    string and "true" a bool, whatever YAML would make of them)."""
-    return ParameterValue(LaunchConfiguration(name), value_type=value_type)
+from gpfrl_bringup.launch_util import arg, config
 
 
 def generate_launch_description() -> LaunchDescription:

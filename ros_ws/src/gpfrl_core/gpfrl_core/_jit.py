@@ -77,7 +77,3 @@ def kernel(func: F) -> F:
     except RuntimeError:  # no file to key a cache on (an interactive or ``-c`` definition)
         return _numba.njit(**options)(func)  # type: ignore[no-any-return]
 
-
-def python_version(func: Callable[..., Any]) -> Callable[..., Any]:
-    """The uncompiled Python function behind a kernel (itself when numba is not in use)."""
-    return getattr(func, "py_func", func)

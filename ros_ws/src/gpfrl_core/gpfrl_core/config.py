@@ -29,7 +29,8 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
-def _choices(*names: str) -> dict[str, tuple[str, ...]]:
+def choices(*names: str) -> dict[str, tuple[str, ...]]:
+    """Field metadata: the values a string option may take."""
     return {"choices": names}
 
 
@@ -37,7 +38,7 @@ def _choices(*names: str) -> dict[str, tuple[str, ...]]:
 class MembershipConfig:
     """One Gaussian membership function of eq. 5.1."""
 
-    shape: str = field(metadata=_choices("left", "centre", "right"))
+    shape: str = field(metadata=choices("left", "centre", "right"))
     centre: float
     sigma: float
 
@@ -69,7 +70,7 @@ class FiringConfig:
     """Rule firing strengths M_j (eq. 5.5, 5.6)."""
 
     #: product: eq. 5.5 and appendix D; min: appendix B.
-    tnorm: str = field(default="product", metadata=_choices("product", "min"))
+    tnorm: str = field(default="product", metadata=choices("product", "min"))
     #: Lower bound of every M_j (appendix B: 1e-6).
     floor: float = 0.0
     #: Use the fuzzy basis functions of eq. 5.6 (M_j / sum M_j) everywhere; the appendices
@@ -99,15 +100,15 @@ class ActorConfig:
     #: Actor learning rate alpha (Table 6.4: 7).
     alpha: float = 7.0
     #: logistic: eq. 5.3; signed: appendix B's 2 / (1 + e^-w) - 1.
-    s_function: str = field(default="logistic", metadata=_choices("logistic", "signed"))
+    s_function: str = field(default="logistic", metadata=choices("logistic", "signed"))
     #: Normalise S over the rules as eq. 5.2 prints; all appendices use S alone, and the
     #: action magnitudes of eq. 6.5-6.7 assume it.
     normalise_rho: bool = False
     #: Factor of the step: code = (1/rho) e^-w (appendix D); sum_s = that times sum_j S
     #: (appendix A, eq. 5.29); s_derivative = dS/dw (bounded); one = 1.
-    gradient: str = field(default="code", metadata=_choices("code", "sum_s", "s_derivative", "one"))
+    gradient: str = field(default="code", metadata=choices("code", "sum_s", "s_derivative", "one"))
     #: appendix_b: the factor is the one computed after the previous step (zeroed at failure).
-    trace: str = field(default="none", metadata=_choices("none", "appendix_b"))
+    trace: str = field(default="none", metadata=choices("none", "appendix_b"))
     #: Weights limited to [lo, hi] (appendix D: +-5, appendix B: +-10); null for none.
     clamp: tuple[float, float] | None = (-5.0, 5.0)
     #: Initial weight of every rule and agent (all appendices: 0).
@@ -120,7 +121,7 @@ class ActorConfig:
     #: none: as printed; noise: the eligibility of each rule is multiplied by the exploration
     #: noise eta_k the agent took (the credit of Barto et al.'s ASE), so that the step favours
     #: the deviation that was followed by a better outcome.
-    action_credit: str = field(default="none", metadata=_choices("none", "noise"))
+    action_credit: str = field(default="none", metadata=choices("none", "noise"))
 
     def check(self, path: str) -> None:
         if self.alpha < 0.0:
@@ -139,17 +140,17 @@ class CriticConfig:
     #: Discount factor gamma (Table 6.4: 0.95).
     gamma: float = 0.95
     #: printed: v -= beta rbar M (eq. 5.19, every appendix); td: v += beta rbar M.
-    direction: str = field(default="printed", metadata=_choices("printed", "td"))
+    direction: str = field(default="printed", metadata=choices("printed", "td"))
     #: text: r + gamma p(t) - p(t-1) (eq. 5.10); appendix_c: r + gamma (p(t) - p(t-1)).
-    td_form: str = field(default="text", metadata=_choices("text", "appendix_c"))
+    td_form: str = field(default="text", metadata=choices("text", "appendix_c"))
     #: Critic weights limited to [lo, hi] (appendix D: +-10); null for none.
     clamp: tuple[float, float] | None = (-10.0, 10.0)
     #: On a terminal step: code zeroes both predictions, so rbar = r (appendix B);
     #: td zeroes the terminal prediction only, so rbar = r - p(t-1).
-    terminal: str = field(default="code", metadata=_choices("code", "td"))
+    terminal: str = field(default="code", metadata=choices("code", "td"))
     #: p(t-1) at the start of an episode: prediction = the start state's (appendix B, TD);
     #: zero (appendix A).
-    start: str = field(default="prediction", metadata=_choices("prediction", "zero"))
+    start: str = field(default="prediction", metadata=choices("prediction", "zero"))
 
     def check(self, path: str) -> None:
         if self.beta < 0.0:
@@ -165,7 +166,7 @@ class CreditConfig:
 
     #: observed: the rules of the state just observed (every appendix: on a failure that is
     #: the reset state); previous: the rules of the state the action was chosen in.
-    state: str = field(default="observed", metadata=_choices("observed", "previous"))
+    state: str = field(default="observed", metadata=choices("observed", "previous"))
     #: Decay lambda of traces over recently fired rules (Barto et al. 1983's form):
     #: e <- lambda e + (1 - lambda) M (times the exploration taken, for the actor); 0: no trace.
     rule_trace: float = 0.0
@@ -184,7 +185,7 @@ class ExplorationConfig:
     #: failure the critic predicts, clip(-p, 0, 1) (exploration that fades where it is safe).
     width: str = field(
         default="none",
-        metadata=_choices(
+        metadata=choices(
             "none", "text", "table_5_1", "appendix_a", "appendix_b", "constant",
             "predicted_failure",
         ),
@@ -213,7 +214,7 @@ class SelectionConfig:
     #: argmax: Table 5.1; argmax_threshold: appendix A; behaviour_mix: appendix D;
     #: signed: appendix B; bang_bang: appendix C.
     kind: str = field(
-        metadata=_choices("argmax", "argmax_threshold", "behaviour_mix", "signed", "bang_bang")
+        metadata=choices("argmax", "argmax_threshold", "behaviour_mix", "signed", "bang_bang")
     )
     #: behaviour_mix: one behaviour vector A_k per agent (appendix D: (2.5, 2.5), (-1, -1),
     #: (-1, 1), (1, -1)).
@@ -304,7 +305,7 @@ class LearnerConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> LearnerConfig:
         """Build and validate a configuration from a plain mapping."""
-        result = _build(cls, data, "")
+        result = build_dataclass(cls, data, "")
         assert isinstance(result, LearnerConfig)
         return result
 
@@ -365,7 +366,8 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{key}" if path else key
 
 
-def _build(cls: type, data: Any, path: str) -> Any:
+def build_dataclass(cls: type, data: Any, path: str) -> Any:
+    """An instance of the config dataclass ``cls`` from a mapping, errors naming ``path``."""
     where = path or "configuration"
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__}")
@@ -403,7 +405,7 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
         (inner,) = [a for a in args if a is not type(None)]
         return _convert(value, inner, path)
     if dataclasses.is_dataclass(tp):
-        return _build(tp, value, path)  # type: ignore[arg-type]
+        return build_dataclass(tp, value, path)  # type: ignore[arg-type]
     if origin is tuple:
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{path}: expected a list, got {type(value).__name__}")

@@ -19,12 +19,13 @@ from numpy.typing import ArrayLike, NDArray
 from gpfrl_core.config import (
     ConfigError,
     LearnerConfig,
-    _build,
-    _choices,
+    build_dataclass,
+    choices,
     load_config,
     read_yaml_mapping,
     shipped_config,
 )
+from gpfrl_core.performance import iae_limits, index_failed
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 
@@ -41,12 +42,12 @@ class KheperaTaskConfig:
     regions_deg: tuple[float, ...] = (0.0, 180.0, 90.0, -90.0)  # front, back, left, right
     #: angle_weighted: eq. 6.3, weights (90 - angle to the region's direction) over the sensors
     #: within 90 degrees; mean: appendix D's plain means over the same sensors.
-    clustering: str = field(default="angle_weighted", metadata=_choices("angle_weighted", "mean"))
+    clustering: str = field(default="angle_weighted", metadata=choices("angle_weighted", "mean"))
     #: A region reading at or above this is a collision: agent k gets -1 (section 6.2.2.1).
     threshold: float = 0.15
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides.
-    reward: str = field(default="per_region", metadata=_choices("per_region", "shared"))
+    reward: str = field(default="per_region", metadata=choices("per_region", "shared"))
     #: Added to every agent's reward per step: progress x (commanded forward speed / max), so
     #: that travelling pays and standing still or spinning does not (0: the dissertation's).
     progress: float = 0.0
@@ -57,7 +58,7 @@ class KheperaTaskConfig:
     #: measured: the progress terms use the wheel speeds the robot reports (the driver's
     #: ``wheel_speed``: a robot stalled against an obstacle earns nothing), falling back to the
     #: commanded ones until a report arrives; commanded: always the last command.
-    progress_from: str = field(default="measured", metadata=_choices("measured", "commanded"))
+    progress_from: str = field(default="measured", metadata=choices("measured", "commanded"))
     #: Largest wheel speed (m/s); the learner's output is scaled so that eq. 6.7's
     #: (Vmax / 2) * v reaches it (appendix D: 12000 firmware units, about 0.083 m/s).
     max_wheel_speed: float = 0.0833
@@ -181,11 +182,12 @@ class CartPoleBalance:
 class DCMotorTaskConfig:
     """Section 6.3.2: inputs error and error rate (degrees), IAE/ITAE failure, voltage."""
 
-    #: Failure when IAE >= 1.8 + delta^2 / 2000 or ITAE >= IAE_max / 10 (eq. 6.23-6.25), the
-    #: indices accumulated since the reference last changed (delta: that change, degrees).
+    #: Failure when IAE >= iae_base + delta^2 / iae_jump_div or ITAE >= IAE_max / itae_div
+    #: (eq. 6.23-6.25: 1.8, 2000, 10), the indices accumulated since the reference last
+    #: changed (delta: that change, degrees).
     iae_base: float = 1.8
-    iae_per_delta2: float = 1.0 / 2000.0
-    itae_ratio: float = 0.1
+    iae_jump_div: float = 2000.0
+    itae_div: float = 10.0
     #: Error rate input = rate_gain x change of the error (deg) per message, as appendix C.
     rate_gain: float = 1.0
     voltage_max: float = 24.0
@@ -193,6 +195,8 @@ class DCMotorTaskConfig:
     def check(self, path: str, n_inputs: int) -> None:
         if n_inputs != 2:
             raise ConfigError(f"{path}: the DC-motor learner needs 2 inputs, has {n_inputs}")
+        if self.iae_jump_div <= 0.0 or self.itae_div <= 0.0:
+            raise ConfigError(f"{path}: iae_jump_div and itae_div must be > 0")
         if self.voltage_max <= 0.0:
             raise ConfigError(f"{path}.voltage_max: must be > 0")
 
@@ -209,8 +213,8 @@ class DCMotorTracking:
         """A new reference segment: indices to 0, thresholds for a change of ``delta_deg``."""
         self.reference = reference_deg
         self.iae = self.itae = self.t = 0.0
-        self.iae_max = self.cfg.iae_base + self.cfg.iae_per_delta2 * delta_deg**2
-        self.itae_max = self.cfg.itae_ratio * self.iae_max
+        c = self.cfg
+        self.iae_max, self.itae_max = iae_limits(delta_deg, c.iae_base, c.iae_jump_div, c.itae_div)
         self.e_old: float | None = None
 
     def inputs(self, angle_deg: float, dt: float) -> NDArray[np.float64]:
@@ -224,7 +228,8 @@ class DCMotorTracking:
         return np.array([e, rate])
 
     def failed(self) -> bool:
-        return self.iae >= self.iae_max or self.itae >= self.itae_max
+        """Eq. 6.25 as appendix C tests it (IAE or ITAE over its limit)."""
+        return bool(index_failed(self.iae, self.itae, self.iae_max, self.itae_max, False))
 
     def voltage(self, u: ArrayLike) -> float:
         v = float(np.asarray(u, dtype=np.float64)[0])
@@ -284,7 +289,7 @@ def load_task_file(source: str | Path | Mapping[str, Any]) -> TaskFile:
             learner = load_config(candidate if candidate.suffix else shipped_config(learner_src))
         else:
             raise ConfigError("learner: a configuration name, a path or a mapping is needed")
-        settings = _build(_TASK_CONFIGS[task], data.get("settings") or {}, "settings")
+        settings = build_dataclass(_TASK_CONFIGS[task], data.get("settings") or {}, "settings")
         settings.check("settings", len(learner.inputs))
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from exc

@@ -2,4 +2,4 @@
 # inputs error and error rate in degrees, failure from IAE/ITAE (eq. 6.23-6.25), +-24 V.
 task: dc_motor
 learner: dc_motor
-settings: {iae_base: 1.8, iae_per_delta2: 0.0005, itae_ratio: 0.1, rate_gain: 1.0, voltage_max: 24.0}
+settings: {iae_base: 1.8, iae_jump_div: 2000.0, itae_div: 10.0, rate_gain: 1.0, voltage_max: 24.0}
