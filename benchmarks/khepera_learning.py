@@ -5,18 +5,29 @@ Each run drives the simulated robot (``gpfrl_sim.khepera.robot_sim.KheperaSim``,
 with the learning node's own task code (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3
 regions, rewards, eq. 6.7 wheel speeds) and learner (``GPFRL.step``), one learning step per
 50 ms control period, as the ROS graph of ``make demo`` does but without the serial link and
-DDS in between. Task files compared: ``khepera_printed`` (appendix D as printed) and
-``khepera_avoidance`` (the node's default: ``config/khepera_improved.yaml`` with a progress
-reward). Reported per run: collisions per minute, the step and time of the last collision
-(learned when no collision follows), distance travelled, forward progress (rocking makes none)
-and the distance in the last minute (standing still or spinning in place makes none).
+DDS in between. Variants compared (:data:`VARIANTS`):
 
-Run: ``python benchmarks/khepera_learning.py [--seeds 3] [--minutes 5] [--seed S]``.
+* ``printed``: ``config/tasks/khepera_printed.yaml``, appendix D as printed;
+* ``default``: ``config/tasks/khepera_avoidance.yaml``, the node's default
+  (``config/khepera_improved.yaml`` and a progress reward);
+* ``stall``: the default with a stall penalty (``stall: 1``: -1 for the forward agent when the
+  wheels report under a quarter of the commanded speed);
+* ``explore``: the default with stochastic exploration where the critic's prediction falls
+  below a baseline (``exploration: predicted_failure``, ``sigma0`` 0.2, ``baseline`` 0.05).
+
+Reported per run: collisions per minute, the step and time of the last collision (learned when
+no collision follows), distance travelled, forward progress (rocking makes none), the distance
+per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spinning in place).
+
+Run: ``python benchmarks/khepera_learning.py [--seeds 10] [--minutes 5] [--seed S]
+[--variants default stall]``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -31,18 +42,37 @@ import _common
 
 from gpfrl_core import GPFRL
 from gpfrl_core.config import shipped_config
-from gpfrl_core.tasks import load_task_file, make_task
+from gpfrl_core.tasks import TaskFile, load_task_file, make_task
 from gpfrl_sim.khepera.robot_sim import KheperaSim
 from gpfrl_sim.khepera.world import load_world
 
 PERIOD = 0.05  # s per control period (one reading, one learning step, one command)
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
-TASKS = ("khepera_printed", "khepera_avoidance")
+STALL_METRES_PER_MINUTE = 0.5  # a minute with less travel than this is a stall
+#: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
+VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
+    "printed": ("khepera_printed", {}, {}),
+    "default": ("khepera_avoidance", {}, {}),
+    "stall": ("khepera_avoidance", {"stall": 1.0}, {}),
+    "explore": ("khepera_avoidance", {}, {
+        "exploration": {"width": "predicted_failure", "sigma0": 0.2, "baseline": 0.05}}),
+}  # fmt: skip
 
 
-def run(task_name: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
+def variant_task_file(name: str) -> TaskFile:
+    """The task file of variant ``name`` with its overrides applied."""
+    file, settings, learner = VARIANTS[name]
+    tf = load_task_file(shipped_config(f"tasks/{file}"))
+    cfg = tf.learner
+    for section, values in learner.items():
+        cfg = cfg.replace(**{section: dataclasses.asdict(getattr(cfg, section)) | values})
+    settings_cfg = dataclasses.replace(tf.settings, **settings)
+    return dataclasses.replace(tf, learner=cfg, settings=settings_cfg)
+
+
+def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
     """One run; the metrics of the module docstring."""
-    tf = load_task_file(shipped_config(f"tasks/{task_name}"))
+    tf = variant_task_file(variant)
     task = make_task(tf)
     learner = GPFRL(tf.learner.replace(seed=seed))
     sim = KheperaSim(load_world(world), seed=seed)
@@ -75,7 +105,7 @@ def run(task_name: str, world: str, seed: int, minutes: float) -> dict[str, Any]
             dist_min.append(round(minute_dist, 3))
             minute_dist = 0.0
     return {
-        "task": task_name, "world": world, "seed": seed, "collisions_per_minute": collisions,
+        "variant": variant, "world": world, "seed": seed, "collisions_per_minute": collisions,
         "last_collision_step": last_collision_step,
         "last_collision_s": (last_collision_step + 1) * PERIOD if last_collision_step >= 0 else 0.0,
         "distance_m": round(distance, 3), "forward_m": round(forward, 3),
@@ -84,29 +114,31 @@ def run(task_name: str, world: str, seed: int, minutes: float) -> dict[str, Any]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=300)
-    parser.add_argument("--seeds", type=int, default=3, help="runs per task and world (3)")
+    parser = _common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=400)
+    parser.add_argument("--seeds", type=int, default=10, help="runs per variant and world (10)")
     parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     parser.add_argument("--worlds", nargs="+", default=["arena", "corridor"])
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.minutes < 1:
         parser.error("--seeds and --minutes must be at least 1")
-    params = {"tasks": TASKS, "worlds": args.worlds, "seeds": args.seeds, "first_seed": args.seed,
-              "minutes": args.minutes, "control_period_s": PERIOD, "out": args.out}  # fmt: skip
+    params = {"variants": args.variants, "worlds": args.worlds, "seeds": args.seeds,
+              "first_seed": args.seed, "minutes": args.minutes, "control_period_s": PERIOD,
+              "out": args.out}  # fmt: skip
     _common.announce("khepera_learning", params)
-    jobs = [(t, w, args.seed + k, args.minutes) for t in TASKS for w in args.worlds
+    jobs = [(v, w, args.seed + k, args.minutes) for v in args.variants for w in args.worlds
             for k in range(args.seeds)]  # fmt: skip
     progress = _common.Progress("runs", len(jobs))
     t0 = time.perf_counter()
     runs: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(max_workers=2) as pool:
+    with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
         for r in pool.map(run, *zip(*jobs, strict=True)):
             runs.append(r)
             progress.update(len(runs))
     summary: dict[str, Any] = {}
-    for t in TASKS:
+    for t in args.variants:
         for w in args.worlds:
-            rs = [r for r in runs if r["task"] == t and r["world"] == w]
+            rs = [r for r in runs if r["variant"] == t and r["world"] == w]
             def mean(get: Any, rs: list[dict[str, Any]] = rs) -> float:
                 return float(np.mean([get(r) for r in rs]))
 
@@ -118,13 +150,23 @@ def main(argv: list[str] | None = None) -> int:
                 "distance_m_mean": mean(lambda r: r["distance_m"]),
                 "forward_m_mean": mean(lambda r: r["forward_m"]),
                 "last_minute_distance_m_mean": mean(lambda r: r["distance_per_minute"][-1]),
-                "stalled_runs": sum(r["distance_per_minute"][-1] < 0.5 for r in rs),
+                "collisions_after_first_minute_mean": mean(
+                    lambda r: sum(r["collisions_per_minute"][1:])),
+                "runs_falling_3x": sum(
+                    r["collisions_per_minute"][0] >= max(1, 3 * r["collisions_per_minute"][-1])
+                    for r in rs),
+                "runs_with_a_stalled_minute": sum(
+                    min(r["distance_per_minute"]) < STALL_METRES_PER_MINUTE for r in rs),
+                "stalled_minutes": sum(
+                    sum(d < STALL_METRES_PER_MINUTE for d in r["distance_per_minute"]) for r in rs),
             }
-            print(f"  {t:18s} {w:9s} collisions first/last minute "
-                  f"{s['collisions_first_minute']:.1f}/{s['collisions_last_minute']:.1f}, last at "
-                  f"{s['last_collision_s_mean']:.0f} s, {s['distance_m_mean']:.1f} m "
-                  f"({s['forward_m_mean']:.1f} forward), "
-                  f"stalled {s['stalled_runs']}/{len(rs)}")  # fmt: skip
+            print(f"  {t:9s} {w:9s} collisions first/last minute "
+                  f"{s['collisions_first_minute']:.1f}/{s['collisions_last_minute']:.1f} "
+                  f"(after the first {s['collisions_after_first_minute_mean']:.1f}), fell 3x "
+                  f"{s['runs_falling_3x']}/{len(rs)}, last at {s['last_collision_s_mean']:.0f} s, "
+                  f"{s['distance_m_mean']:.1f} m ({s['forward_m_mean']:.1f} forward), stalled "
+                  f"minutes {s['stalled_minutes']} in {s['runs_with_a_stalled_minute']}/{len(rs)} "
+                  "runs")  # fmt: skip
     results = {"benchmark": "khepera_learning", "parameters": params, "dissertation": DISSERTATION,
                "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}  # fmt: skip
     path = _common.write_results(args.out, results)
@@ -133,8 +175,9 @@ def main(argv: list[str] | None = None) -> int:
         1, len(args.worlds), figsize=(5 * len(args.worlds), 3.6), squeeze=False
     )
     for ax, w in zip(axes[0], args.worlds, strict=True):
-        for t, colour in zip(TASKS, ("tab:gray", "tab:blue"), strict=True):
-            rs = [r for r in runs if r["task"] == t and r["world"] == w]
+        colours = ("tab:gray", "tab:blue", "tab:orange", "tab:green")
+        for t, colour in zip(args.variants, colours, strict=False):
+            rs = [r for r in runs if r["variant"] == t and r["world"] == w]
             mean = np.mean([r["collisions_per_minute"] for r in rs], axis=0)
             dist = np.mean([r["distance_per_minute"] for r in rs], axis=0)
             minutes = np.arange(1, len(mean) + 1)

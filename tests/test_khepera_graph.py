@@ -1,6 +1,10 @@
 """End to end: the whole Khepera graph (simulator on a pseudo-terminal, the real driver, the
 learning node, the recorder) learns to avoid obstacles and keeps travelling; the recording
-opens and every message in it decodes."""
+opens and every message in it decodes.
+
+The driver runs in lock-step with the learner and the simulator advances one control period
+per reading, so the run is a function of its seed: the figures below do not depend on the
+machine's load (benchmarks/khepera_learning.py measures the same learner over many seeds)."""
 
 from __future__ import annotations
 
@@ -11,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-MINUTES = 3.0
+MINUTES = 5.0
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +37,7 @@ def test_the_learned_robot_stops_colliding_and_travels(demo_run) -> None:
     per_minute = s["collisions_per_minute"]
     assert len(per_minute) == MINUTES
     assert s["collisions_first_minute"] >= 1, s  # it had something to learn
-    # collisions fell 3x, or to at most one in the last minute (the learner starts sensible, so
-    # the first minute holds few collisions: one stray contact must not fail the run)
-    assert s["collisions_last_minute"] <= max(1, s["collisions_first_minute"] // 3), s
+    assert 3 * s["collisions_last_minute"] <= s["collisions_first_minute"], s  # fell 3x
     # travels: not standing still, spinning (no translation) or rocking (no forward progress)
     assert s["distance_m"] >= 3.0, s
     assert s["forward_m"] >= 0.5 * s["distance_m"], s
@@ -48,8 +50,9 @@ def test_the_policy_is_saved_and_loads(demo_run) -> None:
 
     out, summary = demo_run
     learner = GPFRL.load(out / "policy.npz")
-    readings = summary["sim_seconds"] / 0.05  # one learning step per reading it received
-    assert readings / 3 <= learner.steps <= readings  # (best-effort readings drop under load)
+    readings = summary["sim_seconds"] / 0.05
+    # lock-step: one learning step per reading, none lost (a few more came while stopping)
+    assert readings - 1 <= learner.steps <= 1.05 * readings
 
 
 def test_the_recording_opens_and_every_message_decodes(demo_run) -> None:

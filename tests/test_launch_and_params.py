@@ -167,8 +167,8 @@ EXPECTED = {
             "khepera_sim": {"step_on_request": True, "control_period": 0.05,
                             "world": ("arg", "world", "str"),
                             "port_link": ("arg", "port_link", "str")},
-            "khepera_driver": {"port": ("arg", "port_link", "str"), "command_timeout": 2.0,
-                               "rate_hz": ("arg", "rate_hz", "float")},
+            "khepera_driver": {"port": ("arg", "port_link", "str"), "command_timeout": 5.0,
+                               "lockstep": True, "rate_hz": ("arg", "rate_hz", "float")},
             "gpfrl_node": {"task": "khepera_avoidance", "learning": ("arg", "learning", "bool"),
                            "policy_file": ("arg", "policy_file", "str")},
             "mcap_record": {"output": ("arg", "output", "str")},
@@ -218,7 +218,7 @@ def test_the_simulated_graph_is_the_demos() -> None:
     demo = (SRC / "gpfrl_bringup" / "gpfrl_bringup" / "khepera_demo.py").read_text()
     for text in ('executable("gpfrl_sim", "khepera_sim")', '"step_on_request:=true"',
                  '"control_period:=0.05"', 'executable("khepera_driver", "khepera_driver")',
-                 '"command_timeout:=2.0"', '"task:=khepera_avoidance"',
+                 '"lockstep:=true"', '"command_timeout:=5.0"', '"task:=khepera_avoidance"',
                  'executable("gpfrl_bringup", "mcap_record")', "default=100.0"):  # fmt: skip
         assert text in demo, text
 

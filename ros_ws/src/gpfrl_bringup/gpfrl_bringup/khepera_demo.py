@@ -3,7 +3,8 @@
 ``python -m gpfrl_bringup.khepera_demo`` (what ``make demo`` runs, inside ``tools/isolated``)
 starts the simulated Khepera III (``khepera_sim``, serial over a pseudo-terminal, advancing one
 control period per sensor request), the real driver (``khepera_driver`` on the simulator's
-port), the learning node (``gpfrl_node``) and the recorder (``mcap_record``); watches the
+port, in lock-step with the learner, so that a run depends on its seed only), the learning
+node (``gpfrl_node``) and the recorder (``mcap_record``); watches the
 ground truth (``sim/pose``, ``sim/collisions``) and the learner's reward for ``--minutes``
 simulated minutes with a progress line; stops everything (SIGINT, so the policy and the
 recording are finished) and leaves under ``--out`` (default ``runs/khepera-<time>``):
@@ -19,6 +20,7 @@ recording are finished) and leaves under ``--out`` (default ``runs/khepera-<time
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -73,26 +75,30 @@ def stop(proc: subprocess.Popen[bytes], name: str, timeout: float = 10.0) -> int
 
 
 def summarise(w: Watch, minutes: float) -> dict[str, Any]:
-    """Collisions per simulated minute, distance and forward progress from the ground truth."""
-    n_min = max(1, int(w.sim_time / 60.0 + 1e-9))  # whole minutes; a last fraction joins the last
+    """Collisions per simulated minute, distance and forward progress from the ground truth,
+    over the first ``minutes`` (the simulation runs on for a moment while the graph stops)."""
+    horizon = min(w.sim_time, minutes * 60.0)
+    n_min = max(1, int(horizon / 60.0 + 1e-9))  # whole minutes; a last fraction joins the last
     per_minute = [0] * n_min
-    for t in w.collision_times:
+    collision_times = [t for t in w.collision_times if t <= horizon]
+    for t in collision_times:
         per_minute[min(int(t // 60.0), n_min - 1)] += 1
     distance = forward = 0.0
     dist_minute = [0.0] * n_min
-    for (t0, x0, y0, yaw0), (_, x1, y1, _) in zip(w.poses, w.poses[1:], strict=False):
+    poses = [p for p in w.poses if p[0] <= horizon]
+    for (t0, x0, y0, yaw0), (_, x1, y1, _) in itertools.pairwise(poses):
         dx, dy = x1 - x0, y1 - y0
         step = math.hypot(dx, dy)
         distance += step
         forward += dx * math.cos(yaw0) + dy * math.sin(yaw0)
         dist_minute[min(int(t0 // 60.0), n_min - 1)] += step
     return {
-        "sim_seconds": round(w.sim_time, 3),
+        "sim_seconds": round(horizon, 3),
         "minutes_asked": minutes,
         "collisions_first_minute": per_minute[0],
         "collisions_last_minute": per_minute[-1],
         "collisions_per_minute": per_minute,
-        "collisions_total": w.collisions,
+        "collisions_total": len(collision_times),
         "distance_m": round(distance, 3),
         "forward_m": round(forward, 3),
         "distance_per_minute": [round(d, 3) for d in dist_minute],
@@ -224,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
                       + (["-p", f"config:={args.config}"] if args.config else []),
         "khepera_driver": [executable("khepera_driver", "khepera_driver"), *ros,
                            f"port:={link}", "-p", f"rate_hz:={args.rate}",
-                           "-p", "command_timeout:=2.0"],
+                           "-p", "lockstep:=true", "-p", "command_timeout:=5.0"],
     }  # fmt: skip
     if not args.no_record:
         commands["mcap_record"] = [executable("gpfrl_bringup", "mcap_record"), *ros,

@@ -3,11 +3,11 @@
     ros2 launch gpfrl_bringup khepera_sim.launch.py [world:=corridor] [record:=false] ...
 
 ``khepera_sim`` (a simulated Khepera III behind a pseudo-terminal, advancing one 0.05 s control
-period per sensor request), ``khepera_driver`` on that pseudo-terminal (``port_link``),
-``gpfrl_node`` learning the obstacle avoidance and, with ``record:=true`` (the default),
-``mcap_record`` recording every topic to ``output``. Each node loads its parameter file
-(``share/<package>/config/<node>.yaml``); the arguments override it. The driver retries until
-the simulator's link appears, so the nodes start together.
+period per sensor request), ``khepera_driver`` on that pseudo-terminal (``port_link``, in
+lock-step with the learner), ``gpfrl_node`` learning the obstacle avoidance and, with
+``record:=true`` (the default), ``mcap_record`` recording every topic to ``output``. Each
+node loads its parameter file (``share/<package>/config/<node>.yaml``); the arguments override
+it. The driver retries until the simulator's link appears, so the nodes start together.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def generate_launch_description() -> LaunchDescription:
                               description="seed of the simulator and of the learner"),
         DeclareLaunchArgument("rate_hz", default_value="100.0",
                               description="driver cycles per wall second; each advances 0.05 "
-                              "simulated s (100: twice real time)"),
+                              "simulated s (100: 5x real time at most)"),
         DeclareLaunchArgument("learning", default_value="true",
                               description="true: learn; false: only exploit the policy"),
         DeclareLaunchArgument("policy_file", default_value="",
@@ -70,8 +70,10 @@ def generate_launch_description() -> LaunchDescription:
             {
                 "port": arg("port_link", str),
                 "rate_hz": arg("rate_hz", float),
-                # the learner's first step can take a while (compilation): no watchdog stop
-                "command_timeout": 2.0,
+                # each reading waits for the learner's answer (the simulator waits too): a run
+                # depends on the seed only
+                "lockstep": True,
+                "command_timeout": 5.0,
             },
         ],
     )

@@ -113,6 +113,7 @@ class GpfrlNode(Node):
         self.policy_file = Path(policy).expanduser() if policy else default_policy_file(task)
         learner_cfg = tf.learner if seed < 0 else tf.learner.replace(seed=seed)
         self.learner = self._load_or_create(learner_cfg)
+        warm_up(self.learner)
         self.started = False
         self.trial = 0
         self.after_failure = False
@@ -125,13 +126,16 @@ class GpfrlNode(Node):
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
         if isinstance(self.task, KheperaAvoidance):
             self.pub_cmd = self.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
-            self.create_subscription(
-                Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
-            )
+            # wheel_speed first: the executor serves ready subscriptions in the order they were
+            # created, and the driver publishes a cycle's speeds before its reading, so the
+            # reward of a reading uses the speeds of the same cycle.
             self.create_subscription(
                 Float64MultiArray, "wheel_speed",
                 lambda msg: self.task.measured_wheels(msg.data), qos_profile_sensor_data,
             )  # fmt: skip
+            self.create_subscription(
+                Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
+            )
         elif isinstance(self.task, CartPoleBalance):
             self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
             self.create_subscription(JointState, "cartpole/state", self.on_cartpole, PLANT_STATE)
@@ -281,6 +285,18 @@ class GpfrlNode(Node):
             self.learner.save(self.policy_file)
         except OSError as exc:
             self.get_logger().error(f"cannot save the policy to {self.policy_file}: {exc}")
+
+
+def warm_up(learner: GPFRL) -> None:
+    """Run each kernel once on a throwaway copy of ``learner``, so that the first message is
+    answered in milliseconds, not after seconds of compiling or loading the kernels (a driver
+    in lock-step would give up on it)."""
+    copy = GPFRL(learner.config)
+    x = np.zeros(copy.n_inputs)
+    copy.reset(x)
+    copy.step(x, np.zeros(copy.n_agents))
+    copy.step(x, -1.0, terminal=True)
+    copy.exploit(x)
 
 
 def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:

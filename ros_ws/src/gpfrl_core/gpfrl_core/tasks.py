@@ -28,6 +28,8 @@ from gpfrl_core.config import (
 from gpfrl_core.performance import iae_limits, index_failed
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
+#: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
+STALL_MIN_SPEED = 0.25
 
 
 # --- Khepera III obstacle avoidance --------------------------------------------------------------
@@ -59,6 +61,14 @@ class KheperaTaskConfig:
     #: ``wheel_speed``: a robot stalled against an obstacle earns nothing), falling back to the
     #: commanded ones until a report arrives; commanded: always the last command.
     progress_from: str = field(default="measured", metadata=choices("measured", "commanded"))
+    #: Penalty for a stall: the robot reports less than stall_ratio of the commanded forward
+    #: (or backward) speed, so it pushes against something its sensors miss; the agent of the
+    #: region it drives toward (forward or backward; every agent with a shared reward) gets
+    #: -stall. Needs the measured wheel speeds; 0: off (the dissertation's).
+    stall: float = 0.0
+    #: Measured / commanded speed below which a step is a stall (commands under
+    #: STALL_MIN_SPEED x max_wheel_speed are never one).
+    stall_ratio: float = 0.25
     #: Largest wheel speed (m/s); the learner's output is scaled so that eq. 6.7's
     #: (Vmax / 2) * v reaches it (appendix D: 12000 firmware units, about 0.083 m/s).
     max_wheel_speed: float = 0.0833
@@ -80,6 +90,11 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.progress_agents: agent indices are 0..{n_inputs - 1}")
         if self.max_wheel_speed <= 0.0 or self.output_scale <= 0.0:
             raise ConfigError(f"{path}: max_wheel_speed and output_scale must be > 0")
+        if self.stall < 0.0 or not 0.0 < self.stall_ratio < 1.0:
+            raise ConfigError(
+                f"{path}: stall must be >= 0 and stall_ratio in (0, 1), "
+                f"got {self.stall} and {self.stall_ratio}"
+            )
 
 
 class KheperaAvoidance:
@@ -98,6 +113,9 @@ class KheperaAvoidance:
         if np.any(weights.sum(axis=1) == 0.0):
             raise ConfigError("khepera: a region has no sensor within 90 degrees")
         self.weights = weights / weights.sum(axis=1, keepdims=True)
+        to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
+        self._front = int(np.argmax(np.cos(to)))
+        self._back = int(np.argmin(np.cos(to)))
         self._last_wheels = np.zeros(2)
         self._measured: NDArray[np.float64] | None = None
 
@@ -120,7 +138,7 @@ class KheperaAvoidance:
 
     def reward(self, regions: NDArray[np.float64]) -> NDArray[np.float64]:
         """Section 6.2.2.1's -1 per colliding region (or shared), plus the progress terms for
-        the last commanded wheel speeds."""
+        the last wheel speeds (measured or commanded) and the stall penalty."""
         hit = regions >= self.cfg.threshold
         r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
@@ -133,6 +151,14 @@ class KheperaAvoidance:
             r[list(self.cfg.progress_agents)] += bonus
         else:
             r += bonus
+        if self.cfg.stall > 0.0 and self._measured is not None:
+            commanded = (self._last_wheels[0] + self._last_wheels[1]) / 2.0
+            made = (self._measured[0] + self._measured[1]) / 2.0
+            if abs(commanded) >= STALL_MIN_SPEED * vmax and made / commanded < self.cfg.stall_ratio:
+                if self.cfg.reward == "per_region":  # the agent of the region driven toward
+                    r[self._front if commanded > 0.0 else self._back] -= self.cfg.stall
+                else:
+                    r -= self.cfg.stall
         return r
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:

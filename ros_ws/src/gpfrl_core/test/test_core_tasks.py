@@ -72,6 +72,33 @@ def test_per_region_rewards_and_the_progress_terms() -> None:
     np.testing.assert_array_equal(shared.reward(np.array([0.2, 0.0, 0.0, 0.0])), [-1] * 4)
 
 
+def test_a_stall_penalises_the_agent_of_the_region_driven_toward() -> None:
+    task = KheperaAvoidance(KheperaTaskConfig(stall=1.0, max_wheel_speed=0.1, output_scale=1.0))
+    task.wheel_speeds([0.8, 0.8])  # forward at 0.08 m/s
+    task.measured_wheels([0.01, 0.01])  # the robot made an eighth of it: blocked
+    np.testing.assert_array_equal(task.reward(np.zeros(4)), [-1, 0, 0, 0])  # forward agent
+    task.measured_wheels([0.05, 0.05])  # slowed but moving: not a stall
+    np.testing.assert_array_equal(task.reward(np.zeros(4)), [0, 0, 0, 0])
+    task.wheel_speeds([-0.8, -0.8])
+    task.measured_wheels([0.0, 0.0])
+    np.testing.assert_array_equal(task.reward(np.zeros(4)), [0, -1, 0, 0])  # backward agent
+    task.wheel_speeds([0.2, 0.2])  # slow commands are never a stall
+    np.testing.assert_array_equal(task.reward(np.zeros(4)), [0, 0, 0, 0])
+    task.wheel_speeds([0.8, -0.8])  # turning in place: no forward command to fall short of
+    np.testing.assert_array_equal(task.reward(np.zeros(4)), [0, 0, 0, 0])
+    unmeasured = KheperaAvoidance(KheperaTaskConfig(stall=1.0))
+    unmeasured.wheel_speeds([12000.0, 12000.0])
+    np.testing.assert_array_equal(unmeasured.reward(np.zeros(4)), [0, 0, 0, 0])  # no report
+    shared = KheperaAvoidance(
+        KheperaTaskConfig(stall=0.5, reward="shared", max_wheel_speed=0.1, output_scale=1.0)
+    )
+    shared.wheel_speeds([0.8, 0.8])
+    shared.measured_wheels([0.0, 0.0])
+    np.testing.assert_array_equal(shared.reward(np.zeros(4)), [-0.5] * 4)
+    with pytest.raises(Exception, match="stall_ratio"):
+        KheperaAvoidance(KheperaTaskConfig(stall=1.0, stall_ratio=1.5)).cfg.check("settings", 4)
+
+
 def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     task = KheperaAvoidance(KheperaTaskConfig(max_wheel_speed=0.0833, output_scale=12000.0))
     np.testing.assert_allclose(task.wheel_speeds([6000.0, -6000.0]), [0.04165, -0.04165])

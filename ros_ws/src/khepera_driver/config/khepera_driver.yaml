@@ -41,3 +41,9 @@
     ir_frame_prefix: ir_
     # s: after a link fault the port is reopened after 0.1 s, then 0.2, 0.4, ... up to this.
     reconnect_max_interval: 2.0
+    # true: wait for the controller. The first cycle starts once wheel_cmd or cmd_vel has a
+    # publisher; after each reading D is sent when the command answering it arrives (a stop
+    # after command_timeout), then the next cycle starts. With the simulator's
+    # step_on_request this makes a run deterministic; on the real robot the wheels keep the
+    # previous command while the controller thinks.
+    lockstep: false

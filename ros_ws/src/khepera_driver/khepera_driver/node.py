@@ -5,6 +5,13 @@ Every cycle (``rate_hz``) it reads the IR proximity readings (``N``) and the whe
 none arrived within ``command_timeout``. A lost link is reported on ``/diagnostics`` and
 reopened with backoff; the wheels are stopped on shutdown, before the port closes.
 
+With ``lockstep`` the cycle waits for the controller: it starts once ``wheel_cmd`` (or
+``cmd_vel``) has a publisher, and after each reading it sends ``D`` only when the command
+answering that reading arrives (a stop if none does within ``command_timeout``), and only then
+starts the next cycle. Against the simulator in ``step_on_request`` mode, which advances one
+control period per ``N``, this makes a run independent of the timing of the processes: the
+same seeds give the same run.
+
     ros2 run khepera_driver khepera_driver --ros-args -p port:=/dev/rfcomm0
 """
 
@@ -61,6 +68,7 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "wheel_radius": (robot.WHEEL_RADIUS, "m (wheel angular speeds on /diagnostics); > 0"),
     "ir_frame_prefix": ("ir_", "frame id of IR sensor <name> is <prefix><name>"),
     "reconnect_max_interval": (2.0, "s, the longest wait between reconnection attempts; > 0"),
+    "lockstep": (False, "wait for the command answering each reading before the next cycle"),
 }
 
 
@@ -81,6 +89,7 @@ class Settings:
     wheel_radius: float
     ir_frame_prefix: str
     reconnect_max_interval: float
+    lockstep: bool
 
 
 def validate(values: dict[str, Any]) -> Settings:
@@ -105,6 +114,12 @@ def validate(values: dict[str, Any]) -> Settings:
             )
         return value
 
+    def flag(name: str) -> bool:
+        value = values[name]
+        if not isinstance(value, bool):
+            raise ParameterError(f"parameter '{name}' must be true or false, got {value!r}")
+        return value
+
     def string(name: str, empty: bool = False) -> str:
         value = values[name]
         if not isinstance(value, str) or (not empty and not value):
@@ -125,6 +140,7 @@ def validate(values: dict[str, Any]) -> Settings:
         wheel_radius=number("wheel_radius"),
         ir_frame_prefix=string("ir_frame_prefix", empty=True),
         reconnect_max_interval=number("reconnect_max_interval"),
+        lockstep=flag("lockstep"),
     )
 
 
@@ -154,7 +170,11 @@ class KheperaDriver(Node):
         self._backoff = FIRST_BACKOFF
         self._silent_cycles = 0
         self._cycle_times: deque[float] = deque()
-        self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0}
+        self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0,
+                       "lockstep_timeouts": 0}  # fmt: skip
+        # lockstep: time.monotonic() when the reading now awaiting its command was published
+        self._awaiting_since: float | None = None
+        self._controller_seen = False
         self._last_error = ""
         self._io = threading.Lock()  # one user of the port at a time (cycle, shutdown)
         self._shut_down = False
@@ -179,7 +199,8 @@ class KheperaDriver(Node):
         self.timer = self.create_timer(1.0 / s.rate_hz, self._cycle)
         self.diag_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self.get_logger().info(
-            f"khepera_driver: port {s.port} at {s.baud} baud, {s.rate_hz:g} Hz, "
+            f"khepera_driver: port {s.port} at {s.baud} baud, {s.rate_hz:g} Hz"
+            f"{' in lockstep with the controller' if s.lockstep else ''}, "
             f"command timeout {s.command_timeout:g} s, max wheel speed {s.max_wheel_speed:g} m/s"
         )
 
@@ -196,6 +217,11 @@ class KheperaDriver(Node):
         limit = self.settings.max_wheel_speed
         self._command = (max(-limit, min(limit, left)), max(-limit, min(limit, right)))
         self._command_time = time.monotonic()
+        if self._awaiting_since is not None:  # lockstep: the answer to the last reading
+            with self._io:
+                if not self._shut_down and self.client.is_open:
+                    self._awaiting_since = None
+                    self._send_command()
 
     def _on_wheel_cmd(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 2:
@@ -269,29 +295,79 @@ class KheperaDriver(Node):
             if not self._shut_down:
                 self._cycle_locked()
 
+    def _controller_ready(self) -> bool:
+        """Lockstep: whether a controller publishes commands (waited for before the first
+        cycle, so that the first readings are not answered by the watchdog)."""
+        if not self._controller_seen:
+            self._controller_seen = (
+                self.count_publishers("wheel_cmd") + self.count_publishers("cmd_vel") > 0
+            )
+            if not self._controller_seen:
+                self.get_logger().info(
+                    "lockstep: waiting for a publisher on wheel_cmd or cmd_vel",
+                    throttle_duration_sec=5.0,
+                )
+        return self._controller_seen
+
+    def _send_command(self) -> bool:
+        """``D`` with the command to send now; False if the link went down (then closed)."""
+        try:
+            self.client.set_speeds(*self.wheel_command_units())
+        except (LinkTimeout, ProtocolError) as error:
+            self._last_error = str(error)
+            self.get_logger().warning(f"D: {error}", throttle_duration_sec=1.0)
+        except LinkDown as error:
+            self._link_failed(str(error))
+            return False
+        return True
+
     def _cycle_locked(self) -> None:
+        s = self.settings
         if not self.client.is_open:
+            self._awaiting_since = None
             if time.monotonic() >= self._next_connect:
                 self._connect()
             return
+        if s.lockstep:
+            if not self._controller_ready():
+                return
+            if self._awaiting_since is not None:
+                if time.monotonic() - self._awaiting_since <= s.command_timeout:
+                    return  # the controller has not answered yet
+                self._awaiting_since = None
+                self.counts["lockstep_timeouts"] += 1
+                self.get_logger().warning(
+                    f"lockstep: no command within {s.command_timeout:g} s of a reading: "
+                    "sending a stop",
+                    throttle_duration_sec=1.0,
+                )
+                self._command_time = -math.inf  # the watchdog's stop
+                if not self._send_command():
+                    return
         replies = 0
         try:
             try:
+                # Both requests before publishing, the speeds first: a controller that reads
+                # both topics has the speeds of the motion made by the time the reading comes.
                 ir = self.client.read_ir()
                 replies += 1
-                self._publish_ir(ir)
                 speeds = self.client.read_speeds()
                 replies += 1
                 self._publish_speeds(speeds.left, speeds.right)
             except (LinkTimeout, ProtocolError) as error:
                 self._last_error = str(error)
                 self.get_logger().warning(f"{error}", throttle_duration_sec=1.0)
-            try:
-                self.client.set_speeds(*self.wheel_command_units())
-                replies += 1
-            except (LinkTimeout, ProtocolError) as error:
-                self._last_error = str(error)
-                self.get_logger().warning(f"D: {error}", throttle_duration_sec=1.0)
+            if replies:
+                self._publish_ir(ir)
+            if s.lockstep and replies:
+                self._awaiting_since = time.monotonic()  # D goes with the answer
+            else:
+                try:
+                    self.client.set_speeds(*self.wheel_command_units())
+                    replies += 1
+                except (LinkTimeout, ProtocolError) as error:
+                    self._last_error = str(error)
+                    self.get_logger().warning(f"D: {error}", throttle_duration_sec=1.0)
         except LinkDown as error:
             self._link_failed(str(error))
             return
@@ -382,6 +458,8 @@ class KheperaDriver(Node):
             "cycles": str(self.counts["cycles"]),
             "rejected commands": str(self.counts["rejected_commands"]),
             "watchdog stops": str(self.counts["watchdog_stops"]),
+            "lockstep": str(s.lockstep).lower(),
+            "lockstep timeouts": str(self.counts["lockstep_timeouts"]),
             "last error": self._last_error,
         }
         left, right = self._command

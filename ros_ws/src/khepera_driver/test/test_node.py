@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from khepera_driver import robot
+from khepera_driver import protocol, robot
 from khepera_driver.node import ParameterError, validate
 from tests.khepera_peer import KheperaPeer
 from tests.rosfixtures import wait_for, wait_for_publisher, wait_for_subscriber
@@ -230,6 +230,57 @@ def test_watchdog_stops_the_wheels(start_driver, peer, commander) -> None:
     elapsed = time.monotonic() - sent
     assert 0.25 < elapsed < 1.0, elapsed
     assert node.counts["watchdog_stops"] == 1
+
+
+def test_lockstep_answers_each_reading_with_its_own_command(
+    start_driver, peer, node_factory
+) -> None:
+    """A controller that takes 60 ms per reading: in lock-step every D carries the answer to
+    the N just before it, and the next N waits for it (the free-running driver would send the
+    stale command at 50 Hz)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+    node = start_driver(lockstep=True, command_timeout=5.0)
+    time.sleep(0.5)
+    assert peer.commands("B") and not peer.commands("N")  # no cycle without a controller
+
+    controller = node_factory("slow_controller")
+    readings: list[float] = []
+    answered = [0]
+    controller.create_subscription(
+        Float32MultiArray, "ir/proximity", lambda m: readings.append(time.monotonic()),
+        qos_profile_sensor_data,
+    )  # fmt: skip
+    pub = controller.create_publisher(
+        Float64MultiArray, "wheel_cmd", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    )
+
+    def answer() -> None:  # the k-th reading is answered with k mm/s, 60 ms after it came
+        k = answered[0]
+        if len(readings) > k and time.monotonic() - readings[k] >= 0.06:
+            answered[0] = k + 1
+            pub.publish(wheel_cmd(0.001 * (k + 1), -0.001 * (k + 1)))
+
+    controller.create_timer(0.01, answer)
+    wait_for(lambda: len(peer.commands("D")) >= 12, timeout=15.0, what="12 answered readings")
+    lines = [c for c in peer.received if c[:1] in (b"N", b"D")]
+    lines = lines[: 2 * (len(lines) // 2)]
+    assert lines[0::2] == [b"N"] * (len(lines) // 2), lines  # N and D alternate
+    sent = [protocol.parse_command(c).args for c in lines[1::2]]
+    units = [protocol.speed_to_units(0.001 * k, 218720.0) for k in range(1, len(sent) + 1)]
+    assert sent == [(u, -u) for u in units], sent
+    assert node.counts["lockstep_timeouts"] == 0
+
+
+def test_lockstep_stops_the_wheels_when_no_answer_comes(start_driver, peer, commander) -> None:
+    node = start_driver(lockstep=True, command_timeout=0.3)
+    wait_for_subscriber(commander, "wheel_cmd")  # a controller exists, but never answers
+    wait_for(lambda: len(peer.commands("N")) >= 3, timeout=5.0, what="three readings")
+    assert set(peer.commands("D")) == {b"D,0,0"}
+    assert node.counts["lockstep_timeouts"] >= 2
+    n, d = len(peer.commands("N")), len(peer.commands("D"))
+    assert n - 1 <= d <= n  # one stop per unanswered reading, the newest may still wait
 
 
 # --- link faults ----------------------------------------------------------------------------

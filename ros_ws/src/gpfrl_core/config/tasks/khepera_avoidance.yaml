@@ -11,5 +11,9 @@ settings:
   reward: per_region           # appendix D
   progress: 0.2                # + 0.2 x forward speed / max per step: travelling pays
   turning: 0.0
+  stall: 0.0                   # off. 1: -1 for the forward (backward) agent when the wheels
+                               # report under stall_ratio of the commanded speed; fewer stalled
+                               # minutes but more collisions late (benchmarks/khepera_learning.py)
+  stall_ratio: 0.25
   max_wheel_speed: 0.0833      # m/s: appendix D's 12000 firmware units
   output_scale: 12000.0        # appendix D's gain: wheels = u / 12000 * max_wheel_speed
