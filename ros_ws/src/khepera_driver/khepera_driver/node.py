@@ -221,7 +221,10 @@ class KheperaDriver(Node):
             with self._io:
                 if not self._shut_down and self.client.is_open:
                     self._awaiting_since = None
-                    self._send_command()
+                    try:
+                        self._send_command()
+                    except LinkDown as error:
+                        self._link_failed(str(error))
 
     def _on_wheel_cmd(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 2:
@@ -310,14 +313,13 @@ class KheperaDriver(Node):
         return self._controller_seen
 
     def _send_command(self) -> bool:
-        """``D`` with the command to send now; False if the link went down (then closed)."""
+        """``D`` with the command to send now; whether the robot acknowledged it (raises
+        :class:`LinkDown`)."""
         try:
             self.client.set_speeds(*self.wheel_command_units())
         except (LinkTimeout, ProtocolError) as error:
             self._last_error = str(error)
             self.get_logger().warning(f"D: {error}", throttle_duration_sec=1.0)
-        except LinkDown as error:
-            self._link_failed(str(error))
             return False
         return True
 
@@ -342,7 +344,10 @@ class KheperaDriver(Node):
                     throttle_duration_sec=1.0,
                 )
                 self._command_time = -math.inf  # the watchdog's stop
-                if not self._send_command():
+                try:
+                    self._send_command()
+                except LinkDown as error:
+                    self._link_failed(str(error))
                     return
         replies = 0
         try:
@@ -361,13 +366,8 @@ class KheperaDriver(Node):
                 self._publish_ir(ir)
             if s.lockstep and replies:
                 self._awaiting_since = time.monotonic()  # D goes with the answer
-            else:
-                try:
-                    self.client.set_speeds(*self.wheel_command_units())
-                    replies += 1
-                except (LinkTimeout, ProtocolError) as error:
-                    self._last_error = str(error)
-                    self.get_logger().warning(f"D: {error}", throttle_duration_sec=1.0)
+            elif self._send_command():
+                replies += 1
         except LinkDown as error:
             self._link_failed(str(error))
             return
