@@ -63,11 +63,8 @@ def variant_task_file(name: str) -> TaskFile:
     """The task file of variant ``name`` with its overrides applied."""
     file, settings, learner = VARIANTS[name]
     tf = load_task_file(shipped_config(f"tasks/{file}"))
-    cfg = tf.learner
-    for section, values in learner.items():
-        cfg = cfg.replace(**{section: dataclasses.asdict(getattr(cfg, section)) | values})
-    settings_cfg = dataclasses.replace(tf.settings, **settings)
-    return dataclasses.replace(tf, learner=cfg, settings=settings_cfg)
+    return dataclasses.replace(tf, learner=tf.learner.replace(**learner),
+                               settings=dataclasses.replace(tf.settings, **settings))  # fmt: skip
 
 
 def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:

@@ -221,10 +221,7 @@ class KheperaDriver(Node):
             with self._io:
                 if not self._shut_down and self.client.is_open:
                     self._awaiting_since = None
-                    try:
-                        self._send_command()
-                    except LinkDown as error:
-                        self._link_failed(str(error))
+                    self._send_command_or_close()
 
     def _on_wheel_cmd(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 2:
@@ -298,9 +295,11 @@ class KheperaDriver(Node):
             if not self._shut_down:
                 self._cycle_locked()
 
-    def _controller_ready(self) -> bool:
-        """Lockstep: whether a controller publishes commands (waited for before the first
-        cycle, so that the first readings are not answered by the watchdog)."""
+    def _lockstep_waits(self) -> bool:
+        """Lockstep: whether the cycle must wait, for a controller to exist (so that the first
+        readings are not answered by the watchdog) or for the answer to the last reading. An
+        answer later than ``command_timeout`` is given up on: the wheels get a stop."""
+        s = self.settings
         if not self._controller_seen:
             self._controller_seen = (
                 self.count_publishers("wheel_cmd") + self.count_publishers("cmd_vel") > 0
@@ -310,7 +309,19 @@ class KheperaDriver(Node):
                     "lockstep: waiting for a publisher on wheel_cmd or cmd_vel",
                     throttle_duration_sec=5.0,
                 )
-        return self._controller_seen
+                return True
+        if self._awaiting_since is None:
+            return False
+        if time.monotonic() - self._awaiting_since <= s.command_timeout:
+            return True  # the controller has not answered yet
+        self._awaiting_since = None
+        self.counts["lockstep_timeouts"] += 1
+        self.get_logger().warning(
+            f"lockstep: no command within {s.command_timeout:g} s of a reading: sending a stop",
+            throttle_duration_sec=1.0,
+        )
+        self._command_time = -math.inf  # the watchdog's stop
+        return not self._send_command_or_close()
 
     def _send_command(self) -> bool:
         """``D`` with the command to send now; whether the robot acknowledged it (raises
@@ -323,6 +334,15 @@ class KheperaDriver(Node):
             return False
         return True
 
+    def _send_command_or_close(self) -> bool:
+        """:meth:`_send_command` outside a cycle; a link found down is closed (False then)."""
+        try:
+            self._send_command()
+        except LinkDown as error:
+            self._link_failed(str(error))
+            return False
+        return True
+
     def _cycle_locked(self) -> None:
         s = self.settings
         if not self.client.is_open:
@@ -330,25 +350,8 @@ class KheperaDriver(Node):
             if time.monotonic() >= self._next_connect:
                 self._connect()
             return
-        if s.lockstep:
-            if not self._controller_ready():
-                return
-            if self._awaiting_since is not None:
-                if time.monotonic() - self._awaiting_since <= s.command_timeout:
-                    return  # the controller has not answered yet
-                self._awaiting_since = None
-                self.counts["lockstep_timeouts"] += 1
-                self.get_logger().warning(
-                    f"lockstep: no command within {s.command_timeout:g} s of a reading: "
-                    "sending a stop",
-                    throttle_duration_sec=1.0,
-                )
-                self._command_time = -math.inf  # the watchdog's stop
-                try:
-                    self._send_command()
-                except LinkDown as error:
-                    self._link_failed(str(error))
-                    return
+        if s.lockstep and self._lockstep_waits():
+            return
         replies = 0
         try:
             try:
