@@ -2,8 +2,9 @@
 
 A geared DC motor lifts a 0.5 kg load on a 0.5 m lever (``gpfrl_sim.plants.dc_motor``, gear
 ratio 40 assumed) under bang-bang +-24 V control by one GPFRL agent with 30 rules
-(``config/dc_motor.yaml``). The failure signal is the IAE/ITAE test of eq. 6.19-6.25
-(``_dc_motor_task``).
+(``config/dc_motor.yaml``). The task is the learning node's: ``config/tasks/dc_motor.yaml``,
+computed per controller sample by ``gpfrl_core.performance`` (error, error rate, the IAE/ITAE
+failure signal of eq. 6.19-6.25, the voltage); ``_dc_motor_task`` runs it in a compiled loop.
 
 Definitions (section 6.3.2.5): a *trial* is the time one policy runs from the start state (the
 lever hanging at rest, 90 deg from the reference) until a failure, after which the policy has
@@ -32,6 +33,7 @@ Writes ``results.json``, ``dc_motor_response.png``, ``dc_motor_trials.png`` and
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 from typing import Any
@@ -41,9 +43,10 @@ import numpy as np
 from _common import Progress, announce, parser, pyplot, write_results
 from numpy.typing import NDArray
 
-from gpfrl_core import GPFRL, load_config
+from gpfrl_core import GPFRL
 from gpfrl_core._jit import JIT_ENABLED
-from gpfrl_core.config import LearnerConfig, shipped_config
+from gpfrl_core.config import LearnerConfig
+from gpfrl_core.tasks import DCMotorTaskConfig, TaskFile, load_task_file, task_file_path
 from gpfrl_sim.plants import dc_motor
 
 NAME = "dc_motor"
@@ -69,7 +72,9 @@ TABLE_6_14 = np.array(
 ERROR_LABELS = ("VLN", "LN", "SN", "SP", "LP", "VLP")
 RATE_LABELS = ("LN", "SN", "C", "SP", "LP")
 
-#: name -> (description, config overrides, task overrides, prior weight on the error's sign).
+#: name -> (description, learner overrides, overrides of the task's settings
+#: (``DCMotorTaskConfig``) and of the benchmark's own (``BenchParams``), prior weight on the
+#: error's sign).
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any], float]] = {
     "appendix_c": ("appendix C as printed, no noise", {}, {}, 0.0),
     "appendix_c_noise": (
@@ -107,19 +112,44 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any], float]] = {
 }
 
 
+def task_file() -> TaskFile:
+    """The learning node's DC-motor task file (``config/tasks/dc_motor.yaml``)."""
+    return load_task_file(task_file_path("dc_motor"))
+
+
 def learner_config(overrides: dict[str, Any], seed: int) -> LearnerConfig:
-    """``config/dc_motor.yaml`` with a variant's overrides and a seed."""
-    return load_config(shipped_config("dc_motor")).replace(**overrides, seed=seed)
+    """The task file's learner (``config/dc_motor.yaml``) with a variant's overrides and a
+    seed."""
+    return task_file().learner.replace(**overrides, seed=seed)
 
 
-def make_learner(variant: str, seed: int) -> tuple[GPFRL, task.TaskParams]:
-    """A fresh learner and task for ``variant`` (prior weights set when it declares any)."""
+def make_learner(
+    variant: str, seed: int
+) -> tuple[GPFRL, DCMotorTaskConfig, task.BenchParams]:  # fmt: skip
+    """A fresh learner, task settings and benchmark settings for ``variant`` (prior weights
+    set when it declares any)."""
     _, overrides, task_overrides, prior = VARIANTS[variant]
     learner = GPFRL(learner_config(overrides, seed))
     if prior:
         sign = np.sign([-85.0, -52.0, -16.5, 16.5, 52.0, 85.0])
         learner.state.w[:, 0] = np.repeat(prior * sign, len(RATE_LABELS))
-    return learner, task.TaskParams()._replace(**task_overrides)
+    bench_keys = set(task.BenchParams._fields)
+    settings = dataclasses.replace(
+        task_file().settings, **{k: v for k, v in task_overrides.items() if k not in bench_keys}
+    )
+    settings.check("settings", learner.n_inputs)
+    bench = task.BenchParams()._replace(
+        **{k: v for k, v in task_overrides.items() if k in bench_keys}
+    )
+    return learner, settings, bench
+
+
+def plant_steps(settings: DCMotorTaskConfig, plant: dc_motor.DCMotorParams) -> int:
+    """Euler steps of the plant per controller sample (the task's period / tau)."""
+    every = round(settings.period / plant.tau)
+    if every < 1 or abs(every * plant.tau - settings.period) > 1e-9 * settings.period:
+        raise ValueError(f"the task's period {settings.period} is not a multiple of tau")
+    return every
 
 
 def run_test(
@@ -131,7 +161,7 @@ def run_test(
     log_rows: int = 0,
 ) -> dict[str, Any]:
     """One test: follow ``refs`` (deg, 1.5 s each) learning; the outcome and learned table."""
-    learner, tp = make_learner(variant, seed)
+    learner, settings, bench = make_learner(variant, seed)
     records = np.zeros((refs.shape[0], len(task.SEG_COLUMNS)))
     trials_at = np.zeros(refs.shape[0], dtype=np.int64)
     log = np.zeros((max(log_rows, 1), 4))
@@ -140,10 +170,11 @@ def run_test(
         learner.state,
         learner.rng,
         plant,
-        tp,
-        refs,
+        settings.params(),
+        bench,
+        plant_steps(settings, plant),
+        np.radians(refs),
         max_trials,
-        True,
         records,
         trials_at,
         log,
@@ -268,11 +299,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     args = p.parse_args(argv)
     plant = dc_motor.DCMotorParams()
-    tp = task.TaskParams()
+    settings = task_file().settings
+    bench = task.BenchParams()
     params = {"seed": args.seed, "tests": args.tests, "inversions": args.inversions,
               "random_levels": args.random_levels, "max_trials": args.max_trials,
               "gear_ratio": plant.gear_ratio, "tau": plant.tau,
-              "control_every": tp.control_every, "segment_s": tp.segment,
+              "control_every": plant_steps(settings, plant), "segment_s": bench.segment,
               "variants": args.variants, "jit": JIT_ENABLED, "out": str(args.out)}  # fmt: skip
     announce(NAME, params)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -314,7 +346,9 @@ def main(argv: list[str] | None = None) -> int:
     plot_trials(summaries, args.max_trials, args.out / f"{NAME}_trials.png")
     plot_probabilities(tables, args.out / f"{NAME}_probabilities.png")
     path = write_results(args.out, {"benchmark": NAME, "parameters": params,
-                                    "plant": plant._asdict(), "task": tp._asdict(),
+                                    "plant": plant._asdict(),
+                                    "task": dataclasses.asdict(settings),
+                                    "bench": bench._asdict(),
                                     "dissertation": PAPER, "table_6_14": TABLE_6_14,
                                     "variants": summaries, "wall_s": wall})  # fmt: skip
     print(f"{NAME}: wrote {path} and PNGs in {wall:.0f} s")

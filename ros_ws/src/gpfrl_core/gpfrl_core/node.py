@@ -28,6 +28,7 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -43,10 +44,11 @@ from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArr
 
 from gpfrl_core.config import ConfigError
 from gpfrl_core.learner import GPFRL, PolicyFileError
+from gpfrl_core.runner import Runner
 from gpfrl_core.tasks import (
     TASKS,
-    CartPoleBalance,
-    KheperaAvoidance,
+    DCMotorObservation,
+    KheperaObservation,
     load_task_file,
     make_task,
     task_file_path,
@@ -79,6 +81,120 @@ def float_array(values: Any, labels: tuple[str, ...] = ()) -> Float64MultiArray:
     return msg
 
 
+class Adapter:
+    """A task's topics: converts its messages to observations (handed to ``deliver``) and
+    commands to messages. Nothing else: what an observation means is the task's."""
+
+    #: After a failure the plant starts the next trial itself (see gpfrl_core.runner).
+    plant_resets = False
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        self.node = node
+        self.deliver = deliver
+
+    def send(self, command: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+class KheperaAdapter(Adapter):
+    """``ir/proximity`` (Float32MultiArray) and ``wheel_speed`` (Float64MultiArray [left,
+    right] m/s) in, sensor-data QoS; ``wheel_cmd`` (Float64MultiArray [left, right] m/s) out."""
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
+        self.wheels: Any = None
+        # wheel_speed first: the executor serves ready subscriptions in the order they were
+        # created, and the driver publishes a cycle's speeds before its reading, so the
+        # reward of a reading uses the speeds of the same cycle.
+        node.create_subscription(Float64MultiArray, "wheel_speed", self.on_wheels,
+                                 qos_profile_sensor_data)  # fmt: skip
+        node.create_subscription(Float32MultiArray, "ir/proximity", self.on_ir,
+                                 qos_profile_sensor_data)  # fmt: skip
+
+    def on_wheels(self, msg: Float64MultiArray) -> None:
+        self.wheels = np.asarray(msg.data, dtype=np.float64)
+
+    def on_ir(self, msg: Float32MultiArray) -> None:
+        self.deliver(KheperaObservation(np.asarray(msg.data, dtype=np.float64), self.wheels))
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(float_array(command, ("wheel",)))
+
+
+class CartPoleAdapter(Adapter):
+    """``cartpole/state`` (JointState: ``cart``, ``pole``; the plant's QoS) in,
+    ``cartpole/force`` (Float64, N) out. The plant resets itself after a failure."""
+
+    plant_resets = True
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64, "cartpole/force", RELIABLE)
+        node.create_subscription(JointState, "cartpole/state", self.on_state, PLANT_STATE)
+
+    def on_state(self, msg: JointState) -> None:
+        state = joint_values(msg, ("cart", "pole"))
+        if state is None:
+            self.node.get_logger().warn(
+                "ignored cartpole/state without finite cart and pole joints",
+                throttle_duration_sec=5.0,
+            )
+            return
+        self.deliver(state)
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(Float64(data=float(command[0])))
+
+
+class DCMotorAdapter(Adapter):
+    """``dc_motor/reference`` (Float64, rad) and ``dc_motor/state`` (JointState: ``shaft``;
+    the stamp is the plant's time) in, the plant's QoS; ``dc_motor/voltage`` (Float64, V) out.
+    Each state is observed with the last reference (a state that comes before any reference
+    waits for it)."""
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
+        self.reference: float | None = None
+        self.pending: JointState | None = None
+        node.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
+        node.create_subscription(JointState, "dc_motor/state", self.on_state, PLANT_STATE)
+
+    def on_reference(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):
+            self.node.get_logger().warn("ignored a non-finite dc_motor/reference",
+                                        throttle_duration_sec=5.0)  # fmt: skip
+            return
+        self.reference = msg.data
+        if self.pending is not None:  # the (initial) state arrived first: observe it now
+            state, self.pending = self.pending, None
+            self.on_state(state)
+
+    def on_state(self, msg: JointState) -> None:
+        if "shaft" not in msg.name:
+            return
+        i = list(msg.name).index("shaft")
+        if i >= len(msg.position) or i >= len(msg.velocity):
+            return
+        if self.reference is None:
+            self.pending = msg
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.deliver(DCMotorObservation(stamp, msg.position[i], msg.velocity[i], self.reference))
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(Float64(data=float(command[0])))
+
+
+#: The adapter of each task.
+ADAPTERS: dict[str, type[Adapter]] = {
+    "khepera_avoidance": KheperaAdapter,
+    "cartpole": CartPoleAdapter,
+    "dc_motor": DCMotorAdapter,
+}
+
+
 class GpfrlNode(Node):
     """GPFRL learning online on one task over topics."""
 
@@ -109,14 +225,10 @@ class GpfrlNode(Node):
         if tf.task != task:
             raise ValueError(f"parameter config: the file is for task {tf.task!r}, not {task!r}")
         self.task_name = task
-        self.task = make_task(tf)
         self.policy_file = Path(policy).expanduser() if policy else default_policy_file(task)
         learner_cfg = tf.learner if seed < 0 else tf.learner.replace(seed=seed)
         self.learner = self._load_or_create(learner_cfg)
         warm_up(self.learner)
-        self.started = False
-        self.trial = 0
-        self.after_failure = False
 
         self.pub_p = self.create_publisher(Float64MultiArray, "gpfrl/probabilities", 10)
         self.pub_rbar = self.create_publisher(Float64MultiArray, "gpfrl/internal_reinforcement", 10)
@@ -124,28 +236,9 @@ class GpfrlNode(Node):
         self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
         self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
-        if isinstance(self.task, KheperaAvoidance):
-            self.pub_cmd = self.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
-            # wheel_speed first: the executor serves ready subscriptions in the order they were
-            # created, and the driver publishes a cycle's speeds before its reading, so the
-            # reward of a reading uses the speeds of the same cycle.
-            self.create_subscription(
-                Float64MultiArray, "wheel_speed",
-                lambda msg: self.task.measured_wheels(msg.data), qos_profile_sensor_data,
-            )  # fmt: skip
-            self.create_subscription(
-                Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
-            )
-        elif isinstance(self.task, CartPoleBalance):
-            self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
-            self.create_subscription(JointState, "cartpole/state", self.on_cartpole, PLANT_STATE)
-        else:
-            self.pub_cmd = self.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
-            self.reference: float | None = None
-            self.last_stamp: float | None = None
-            self.pending_state: JointState | None = None  # a state that came before a reference
-            self.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
-            self.create_subscription(JointState, "dc_motor/state", self.on_dc_motor, PLANT_STATE)
+        self.adapter = ADAPTERS[task](self, self.on_observation)
+        self.runner = Runner(make_task(tf), self.learner, self.learning,
+                             self.adapter.plant_resets)  # fmt: skip
         if self.save_period > 0.0:
             self.create_timer(self.save_period, self.save)
         if table_period > 0.0:
@@ -183,98 +276,27 @@ class GpfrlNode(Node):
         return learner
 
     # --- learning --------------------------------------------------------------------------------
-    def _learn(self, x: np.ndarray, r: Any, terminal: bool = False) -> np.ndarray:
-        """One step of the learner (or only its action when frozen); publishes the state."""
-        if not self.started:
-            self.started = True
-            u = self.learner.reset(x)
-        elif self.learning:
-            u = self.learner.step(x, r, terminal)
-        else:
-            u = self.learner.exploit(x)
+    def on_observation(self, observation: Any) -> None:
+        """One learning step (gpfrl_core.runner): publish the learning state, then the command."""
+        try:
+            step = self.runner.step(observation)
+        except ValueError as exc:
+            self.get_logger().warn(f"ignored an observation: {exc}", throttle_duration_sec=5.0)
+            return
         self.pub_p.publish(float_array(self.learner.P, ("agent",)))
         self.pub_rbar.publish(float_array(self.learner.rbar, ("agent",)))
-        self.pub_r.publish(float_array(np.broadcast_to(r, self.learner.P.shape), ("agent",)))
+        self.pub_r.publish(float_array(np.broadcast_to(step.reward, self.learner.P.shape),
+                                       ("agent",)))  # fmt: skip
         self.pub_step.publish(UInt64(data=self.learner.steps))
-        return u
-
-    def _finite(self, command: np.ndarray) -> np.ndarray:
-        """The command, or zeros (stop) if the learner produced NaN or infinity."""
-        if np.all(np.isfinite(command)):
-            return command
-        self.get_logger().error(
-            "the learner's output is not finite (its weights diverged): sending 0 instead",
-            throttle_duration_sec=5.0,
-        )
-        return np.zeros_like(command)
-
-    def on_ir(self, msg: Float32MultiArray) -> None:
-        """Khepera: regions, rewards, learn, publish the wheel command."""
-        ir = np.asarray(msg.data, dtype=np.float64)
-        if ir.size < self.task.n_sensors or not np.all(np.isfinite(ir)):
-            self.get_logger().warn(f"ignored ir/proximity with {ir.size} values or NaN")
-            return
-        x = self.task.inputs(ir)
-        u = self._learn(x, self.task.reward(x))
-        wheels = self._finite(self.task.wheel_speeds(u))
-        self.pub_cmd.publish(float_array(wheels, ("wheel",)))
-
-    def on_cartpole(self, msg: JointState) -> None:
-        """Cart-pole: learn from the new state (r = -1 and a terminal step on failure)."""
-        state = joint_values(msg, ("cart", "pole"))
-        if state is None:
-            self.get_logger().warn("ignored cartpole/state without finite cart and pole joints")
-            return
-        if self.after_failure:  # the plant has reset: a new trial
-            self.after_failure = False
-            self.trial += 1
-            self.pub_trial.publish(UInt64(data=self.trial))
-            u = self.learner.reset(state)
-        elif self.task.failed(state):
-            # the plant publishes the failing state, then (unasked) the next trial's start
-            self._learn(state, -1.0, terminal=True)
-            self.after_failure = True
-            return
-        else:
-            u = self._learn(state, 0.0)
-        self.pub_cmd.publish(Float64(data=float(self._finite(np.array([self.task.force(u)]))[0])))
-
-    def on_reference(self, msg: Float64) -> None:
-        if not math.isfinite(msg.data):
-            self.get_logger().warn("ignored a non-finite dc_motor/reference")
-            return
-        ref = math.degrees(msg.data)
-        if self.reference is None or ref != self.reference:
-            delta = abs(ref - (self.reference if self.reference is not None else 0.0))
-            self.task.restart(ref, delta)
-            self.reference = ref
-        if self.pending_state is not None:  # the (initial) state arrived first: act on it now
-            state, self.pending_state = self.pending_state, None
-            self.on_dc_motor(state)
-
-    def on_dc_motor(self, msg: JointState) -> None:
-        """DC motor: error inputs, IAE/ITAE failure, learn, publish the voltage."""
-        if not msg.position or not math.isfinite(msg.position[0]):
-            return
-        if self.reference is None:
-            self.pending_state = msg  # answered once the reference arrives
-            return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        dt = 0.0 if self.last_stamp is None else max(0.0, stamp - self.last_stamp)
-        self.last_stamp = stamp
-        x = self.task.inputs(math.degrees(msg.position[0]), dt)
-        if self.task.failed():
-            # a failed trial: learn from it, then start the next one where the plant is (over
-            # topics the node cannot reset the plant; the indices restart for the reference)
-            self._learn(x, -1.0, terminal=True)
-            self.trial += 1
-            self.pub_trial.publish(UInt64(data=self.trial))
-            self.task.restart(self.reference, abs(self.reference))
-            u = self.learner.reset(x)
-        else:
-            u = self._learn(x, 0.0)
-        volt = self._finite(np.array([self.task.voltage(u)]))[0]
-        self.pub_cmd.publish(Float64(data=float(volt)))
+        if step.new_trial:
+            self.pub_trial.publish(UInt64(data=self.runner.trial))
+        if step.diverged:
+            self.get_logger().error(
+                "the learner's output is not finite (its weights diverged): sending 0 instead",
+                throttle_duration_sec=5.0,
+            )
+        if step.command is not None:
+            self.adapter.send(step.command)
 
     # --- output ----------------------------------------------------------------------------------
     def publish_table(self) -> None:

@@ -1,9 +1,61 @@
-"""The DC-motor experiment's performance index (eq. 6.23-6.25), shared by the learning node's
-task and the compiled benchmark loops."""
+"""The DC-motor task's per-sample equations (section 6.3.2): the error inputs, the IAE/ITAE
+performance index (eq. 6.19-6.25) and the voltage, as kernels shared by the learning node's
+task (:class:`gpfrl_core.tasks.DCMotorTracking`) and the compiled benchmark loop, so that both
+take the same learning steps. docs/dc_motor_task.md gives the reading and the units.
+
+A controller *sample* is one plant state per control period (``period``, 1e-4 s: what
+``dc_motor_sim`` publishes once per command in lock-step). Per sample, with the angle theta and
+the reference in radians from the plant and the inputs in the units of ``config/dc_motor.yaml``:
+
+* error e = reference - theta, in degrees;
+* error rate = -omega / rate_unit, omega the output shaft's speed the plant reports: the rate
+  of the error from the motion (a jump of the reference is not a rate), in units of
+  ``rate_unit`` deg/s (10: Table 6.12's +-35/+-70 are 350/700 deg/s), limited to
+  +-``rate_limit``;
+* IAE += |e| h and ITAE += t |e| h (eq. 6.19, 6.20; rectangles of one sample, e at the end of
+  it), t the time since the indices were last restarted (to 0, with the limits of eq. 6.23/6.24
+  for that change): at the first sample seen with a new reference, with the limits for the
+  change of the reference, and at a trial's first sample, with the limits for a step of the
+  error the trial starts with; that sample is the new segment's time 0 and adds nothing;
+* failure (eq. 6.25) when ITAE or IAE reaches its limit (``fail_on_both``: both).
+"""
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
 from gpfrl_core._jit import kernel
+
+DEG = 180.0 / math.pi
+
+#: Slots of a tracking memory (:func:`new_memory`): the reference (deg) of the current
+#: segment, the angle (deg) at the last sample (NaN: the next sample starts a trial), the
+#: time since the indices restarted (s), IAE, ITAE and their limits.
+REF, THETA_OLD, TIME, IAE, ITAE, IAE_MAX, ITAE_MAX = range(7)
+
+
+class TrackingParams(NamedTuple):
+    """The task's constants in the form the kernels take (``DCMotorTaskConfig``)."""
+
+    period: float = 1e-4  # s, one controller sample
+    rate_unit: float = 10.0  # deg/s per unit of the error-rate input
+    rate_limit: float = 1000.0  # |error rate| limit, input units
+    iae_base: float = 1.8  # eq. 6.23 (deg s)
+    iae_jump_div: float = 2000.0  # eq. 6.23
+    itae_div: float = 10.0  # eq. 6.24
+    fail_on_both: bool = False  # eq. 6.25 as printed (and) instead of the code's or
+    voltage_max: float = 24.0  # V
+
+
+def new_memory() -> NDArray[np.float64]:
+    """A tracking memory whose next sample starts a trial."""
+    m = np.zeros(7)
+    m[REF] = m[THETA_OLD] = np.nan
+    return m
 
 
 @kernel
@@ -20,3 +72,59 @@ def index_failed(iae: float, itae: float, iae_max: float, itae_max: float, both:
     if both:
         return itae >= itae_max and iae >= iae_max
     return itae >= itae_max or iae >= iae_max
+
+
+@kernel
+def restart(m: NDArray[np.float64], delta: float, p: TrackingParams) -> None:
+    """The indices back to 0 with the limits of eq. 6.23/6.24 for a change of ``delta`` deg."""
+    m[TIME] = 0.0
+    m[IAE] = 0.0
+    m[ITAE] = 0.0
+    m[IAE_MAX], m[ITAE_MAX] = iae_limits(delta, p.iae_base, p.iae_jump_div, p.itae_div)
+
+
+@kernel
+def begin_trial(m: NDArray[np.float64]) -> None:
+    """Make the next sample a trial's first (error rate 0, the indices restarted)."""
+    m[REF] = np.nan
+    m[THETA_OLD] = np.nan
+
+
+@kernel
+def track(
+    m: NDArray[np.float64],
+    reference: float,
+    theta: float,
+    omega: float,
+    periods: int,
+    p: TrackingParams,
+    x: NDArray[np.float64],
+) -> bool:
+    """One controller sample ``periods`` control periods after the last (the module's
+    equations): writes the inputs [error, error rate] into ``x`` and returns the failure of
+    eq. 6.25. ``reference`` and ``theta`` are in radians, ``omega`` in rad/s."""
+    ref = reference * DEG
+    angle = theta * DEG
+    e = ref - angle
+    rate = min(max(-omega * DEG / p.rate_unit, -p.rate_limit), p.rate_limit)
+    if math.isnan(m[THETA_OLD]):
+        restart(m, abs(e), p)
+    else:
+        h = periods * p.period
+        if ref != m[REF]:
+            restart(m, ref - m[REF], p)  # this sample is the segment's time 0
+        else:
+            m[TIME] += h
+            m[IAE] += abs(e) * h
+            m[ITAE] += m[TIME] * abs(e) * h
+    m[REF] = ref
+    m[THETA_OLD] = angle
+    x[0] = e
+    x[1] = rate
+    return index_failed(m[IAE], m[ITAE], m[IAE_MAX], m[ITAE_MAX], p.fail_on_both)
+
+
+@kernel
+def voltage(u: float, p: TrackingParams) -> float:
+    """The learner's output as a voltage, limited to +-voltage_max."""
+    return min(max(u, -p.voltage_max), p.voltage_max)

@@ -1,8 +1,10 @@
 """What the learning node does around the learner for each task: inputs, rewards, actions.
 
-A task file (``config/tasks/<task>.yaml``) names the learner configuration and the task's own
-settings. Everything here is plain Python over numpy (no ROS), so the node, the tests and the
-benchmarks share it.
+Each task class implements the interface :class:`gpfrl_core.runner.Task` (inputs from an
+observation, failure, reward, command, reset), which :class:`gpfrl_core.runner.Runner` drives
+for the node and the benchmarks alike. A task file (``config/tasks/<task>.yaml``) names the
+learner configuration and the task's own settings. Everything here is plain Python over numpy
+(no ROS), so the node, the tests and the benchmarks share it.
 """
 
 from __future__ import annotations
@@ -11,11 +13,12 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from gpfrl_core import cartpole_limits, performance
 from gpfrl_core.config import (
     ConfigError,
     LearnerConfig,
@@ -25,7 +28,6 @@ from gpfrl_core.config import (
     read_yaml_mapping,
     shipped_config,
 )
-from gpfrl_core.performance import iae_limits, index_failed
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
@@ -168,15 +170,44 @@ class KheperaAvoidance:
         self._last_wheels = wheels
         return wheels
 
+    # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
+    def observe(self, observation: KheperaObservation) -> NDArray[np.float64]:
+        """The regions (eq. 6.3) of a reading, after noting the wheel speeds reported with it."""
+        ir = np.asarray(observation.proximity, dtype=np.float64)
+        if ir.ndim != 1 or ir.size < self.n_sensors or not np.all(np.isfinite(ir)):
+            raise ValueError(f"expected at least {self.n_sensors} finite IR readings")
+        if observation.wheels is not None:
+            self.measured_wheels(observation.wheels)
+        return self.inputs(ir)
+
+    def failed(self, regions: NDArray[np.float64]) -> bool:
+        """Never: obstacle avoidance has no trials."""
+        return False
+
+    def command(self, u: ArrayLike) -> NDArray[np.float64]:
+        """Eq. 6.7's wheel speeds [left, right] (m/s)."""
+        return self.wheel_speeds(u)
+
+    def reset(self) -> None:
+        """Nothing: the task never fails."""
+
+
+class KheperaObservation(NamedTuple):
+    """One reading: the normalised ring readings in the driver's order and the wheel speeds
+    [left, right] (m/s) the robot last reported (None before any report)."""
+
+    proximity: ArrayLike
+    wheels: ArrayLike | None = None
+
 
 # --- cart-pole ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class CartPoleTaskConfig:
-    """Section 6.3.1: failure and the force."""
+    """Section 6.3.1: failure and the force (defaults: ``gpfrl_core.cartpole_limits``)."""
 
-    x_limit: float = 2.4  # m
-    theta_limit_deg: float = 12.0
-    force_max: float = 10.0  # N
+    x_limit: float = cartpole_limits.X_LIMIT  # m
+    theta_limit_deg: float = cartpole_limits.THETA_LIMIT_DEG
+    force_max: float = cartpole_limits.FORCE_MAX  # N
 
     def check(self, path: str, n_inputs: int) -> None:
         if n_inputs != 4:
@@ -186,80 +217,157 @@ class CartPoleTaskConfig:
 
 
 class CartPoleBalance:
-    """Inputs [x, x_dot, theta, theta_dot] (SI), failure, force (N)."""
+    """Inputs [x, x_dot, theta, theta_dot] (SI), failure (r = -1), force (N)."""
 
     def __init__(self, cfg: CartPoleTaskConfig) -> None:
         self.cfg = cfg
+        self._theta_limit = cartpole_limits.to_radians(cfg.theta_limit_deg)
+
+    def observe(self, observation: ArrayLike) -> NDArray[np.float64]:
+        """The plant's state [x (m), x_dot (m/s), theta (rad), theta_dot (rad/s)] as inputs."""
+        state = np.asarray(observation, dtype=np.float64)
+        if state.shape != (4,) or not np.all(np.isfinite(state)):
+            raise ValueError("a cart-pole state is 4 finite numbers")
+        return state
 
     def failed(self, state: NDArray[np.float64]) -> bool:
         """|x| >= x_limit or |theta| >= theta_limit."""
-        return bool(
-            abs(state[0]) >= self.cfg.x_limit
-            or abs(state[2]) >= math.radians(self.cfg.theta_limit_deg)
-        )
+        return bool(cartpole_limits.failed(float(state[0]), float(state[2]),
+                                           self.cfg.x_limit, self._theta_limit))  # fmt: skip
+
+    def reward(self, state: NDArray[np.float64]) -> float:
+        """-1 on a failure, else 0 (section 6.3.1)."""
+        return -1.0 if self.failed(state) else 0.0
+
+    def command(self, u: ArrayLike) -> NDArray[np.float64]:
+        """[force] in N, limited to +-force_max."""
+        return np.array([self.force(u)])
 
     def force(self, u: ArrayLike) -> float:
         return float(np.clip(np.asarray(u, dtype=np.float64)[0], -self.cfg.force_max,
                              self.cfg.force_max))  # fmt: skip
 
+    def reset(self) -> None:
+        """Nothing to forget between trials."""
+
 
 # --- DC motor ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class DCMotorTaskConfig:
-    """Section 6.3.2: inputs error and error rate (degrees), IAE/ITAE failure, voltage."""
+    """Section 6.3.2: inputs error (deg) and error rate (units of rate_unit deg/s), IAE/ITAE
+    failure, voltage; per controller sample as ``gpfrl_core.performance`` computes them."""
 
+    #: The controller's sample period (s): dc_motor_sim's control_every x tau. The inputs and
+    #: the indices advance by whole periods between two states (one in lock-step).
+    period: float = 1e-4
+    #: deg/s per unit of the error-rate input (-speed / rate_unit): 10 puts Table 6.12's
+    #: +-35/+-70 at 350/700 deg/s.
+    rate_unit: float = 10.0
+    #: |error rate| limit in input units (appendix C's 0.1 deg per 1e-5 s plant step).
+    rate_limit: float = 1000.0
     #: Failure when IAE >= iae_base + delta^2 / iae_jump_div or ITAE >= IAE_max / itae_div
     #: (eq. 6.23-6.25: 1.8, 2000, 10), the indices accumulated since the reference last
-    #: changed (delta: that change, degrees).
+    #: changed (delta: that change, degrees) or the trial began (delta: its first error).
     iae_base: float = 1.8
     iae_jump_div: float = 2000.0
     itae_div: float = 10.0
-    #: Error rate input = rate_gain x change of the error (deg) per message, as appendix C.
-    rate_gain: float = 1.0
+    #: Eq. 6.25 as printed (ITAE *and* IAE over their limits) instead of appendix C's *or*.
+    fail_on_both: bool = False
     voltage_max: float = 24.0
 
     def check(self, path: str, n_inputs: int) -> None:
         if n_inputs != 2:
             raise ConfigError(f"{path}: the DC-motor learner needs 2 inputs, has {n_inputs}")
+        if self.period <= 0.0 or self.rate_unit <= 0.0 or self.rate_limit <= 0.0:
+            raise ConfigError(f"{path}: period, rate_unit and rate_limit must be > 0")
         if self.iae_jump_div <= 0.0 or self.itae_div <= 0.0:
             raise ConfigError(f"{path}: iae_jump_div and itae_div must be > 0")
         if self.voltage_max <= 0.0:
             raise ConfigError(f"{path}.voltage_max: must be > 0")
 
+    def params(self) -> performance.TrackingParams:
+        """The settings in the form the kernels take."""
+        return performance.TrackingParams(
+            self.period, self.rate_unit, self.rate_limit, self.iae_base, self.iae_jump_div,
+            self.itae_div, self.fail_on_both, self.voltage_max,
+        )  # fmt: skip
+
+
+class DCMotorObservation(NamedTuple):
+    """One state of the plant: its time (s), the output shaft's angle (rad) and speed (rad/s),
+    and the reference (rad) at that time."""
+
+    time: float
+    angle: float
+    velocity: float
+    reference: float
+
 
 class DCMotorTracking:
-    """Error inputs, the IAE/ITAE performance index of eq. 6.19-6.25, the voltage."""
+    """Error inputs, the IAE/ITAE performance index of eq. 6.19-6.25, the voltage (the kernels
+    of ``gpfrl_core.performance``, which the benchmark's compiled loop runs too)."""
 
     def __init__(self, cfg: DCMotorTaskConfig) -> None:
         self.cfg = cfg
-        self.reference: float | None = None
-        self.restart(0.0, 0.0)
+        self.params = cfg.params()
+        self.memory = performance.new_memory()
+        self._time: float | None = None
+        self._failed = False
 
-    def restart(self, reference_deg: float, delta_deg: float) -> None:
-        """A new reference segment: indices to 0, thresholds for a change of ``delta_deg``."""
-        self.reference = reference_deg
-        self.iae = self.itae = self.t = 0.0
-        c = self.cfg
-        self.iae_max, self.itae_max = iae_limits(delta_deg, c.iae_base, c.iae_jump_div, c.itae_div)
-        self.e_old: float | None = None
+    def observe(self, observation: DCMotorObservation) -> NDArray[np.float64]:
+        """[error (deg), error rate (units of rate_unit deg/s)] of one state; accumulates the
+        indices over the whole control periods since the last state (by its time)."""
+        time, angle, velocity, reference = (float(v) for v in observation)
+        if not all(math.isfinite(v) for v in (time, angle, velocity, reference)):
+            raise ValueError("a DC-motor observation needs a finite time, angle, speed and "
+                             "reference")  # fmt: skip
+        periods = 0 if self._time is None else max(0, round((time - self._time) / self.cfg.period))
+        self._time = time
+        x = np.zeros(2)
+        self._failed = bool(performance.track(self.memory, reference, angle, velocity,
+                                              periods, self.params, x))  # fmt: skip
+        return x
 
-    def inputs(self, angle_deg: float, dt: float) -> NDArray[np.float64]:
-        """[error, error rate] in degrees; accumulates IAE and ITAE over ``dt`` seconds."""
-        e = (self.reference or 0.0) - angle_deg
-        rate = 0.0 if self.e_old is None else self.cfg.rate_gain * (e - self.e_old)
-        self.e_old = e
-        self.t += dt
-        self.iae += abs(e) * dt
-        self.itae += self.t * abs(e) * dt
-        return np.array([e, rate])
+    def failed(self, x: NDArray[np.float64]) -> bool:
+        """Eq. 6.25 as appendix C tests it, at the last observation."""
+        return self._failed
 
-    def failed(self) -> bool:
-        """Eq. 6.25 as appendix C tests it (IAE or ITAE over its limit)."""
-        return bool(index_failed(self.iae, self.itae, self.iae_max, self.itae_max, False))
+    def reward(self, x: NDArray[np.float64]) -> float:
+        """-1 on a failure, else 0."""
+        return -1.0 if self._failed else 0.0
+
+    def command(self, u: ArrayLike) -> NDArray[np.float64]:
+        """[voltage] in V, limited to +-voltage_max."""
+        return np.array([self.voltage(u)])
 
     def voltage(self, u: ArrayLike) -> float:
-        v = float(np.asarray(u, dtype=np.float64)[0])
-        return float(np.clip(v, -self.cfg.voltage_max, self.cfg.voltage_max))
+        return float(performance.voltage(float(np.asarray(u, dtype=np.float64)[0]), self.params))
+
+    def reset(self) -> None:
+        """The next observation starts a trial (rate 0, the indices restarted for its error)."""
+        performance.begin_trial(self.memory)
+        self._failed = False
+
+    @property
+    def reference(self) -> float:
+        """The reference (deg) of the current segment (NaN before the first observation)."""
+        return float(self.memory[performance.REF])
+
+    @property
+    def iae(self) -> float:
+        return float(self.memory[performance.IAE])
+
+    @property
+    def itae(self) -> float:
+        return float(self.memory[performance.ITAE])
+
+    @property
+    def iae_max(self) -> float:
+        return float(self.memory[performance.IAE_MAX])
+
+    @property
+    def itae_max(self) -> float:
+        return float(self.memory[performance.ITAE_MAX])
 
 
 # --- task files ----------------------------------------------------------------------------------
@@ -267,6 +375,11 @@ _TASK_CONFIGS = {
     "khepera_avoidance": KheperaTaskConfig,
     "cartpole": CartPoleTaskConfig,
     "dc_motor": DCMotorTaskConfig,
+}
+_TASK_CLASSES: dict[str, Any] = {
+    "khepera_avoidance": KheperaAvoidance,
+    "cartpole": CartPoleBalance,
+    "dc_motor": DCMotorTracking,
 }
 
 
@@ -324,8 +437,4 @@ def load_task_file(source: str | Path | Mapping[str, Any]) -> TaskFile:
 
 def make_task(tf: TaskFile) -> KheperaAvoidance | CartPoleBalance | DCMotorTracking:
     """The task object of a task file."""
-    if tf.task == "khepera_avoidance":
-        return KheperaAvoidance(tf.settings)
-    if tf.task == "cartpole":
-        return CartPoleBalance(tf.settings)
-    return DCMotorTracking(tf.settings)
+    return _TASK_CLASSES[tf.task](tf.settings)

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from gpfrl_core import cartpole_limits
 from gpfrl_core._jit import kernel
 
 
@@ -29,9 +30,9 @@ class CartPoleParams(NamedTuple):
     friction_cart: float = 0.0005
     friction_pole: float = 0.000002
     tau: float = 0.02
-    force_max: float = 10.0
-    x_limit: float = 2.4
-    theta_limit: float = 12.0 * math.pi / 180.0
+    force_max: float = cartpole_limits.FORCE_MAX
+    x_limit: float = cartpole_limits.X_LIMIT
+    theta_limit: float = cartpole_limits.THETA_LIMIT  # rad
 
 
 @kernel
@@ -69,8 +70,8 @@ def step(state: NDArray[np.float64], force: float, p: CartPoleParams) -> None:
 
 @kernel
 def failed(state: NDArray[np.float64], p: CartPoleParams) -> bool:
-    """Failure: |x| >= x_limit or |theta| >= theta_limit (section 6.3: 2.4 m, 12 degrees)."""
-    return abs(state[0]) >= p.x_limit or abs(state[2]) >= p.theta_limit
+    """Failure: |x| >= x_limit or |theta| >= theta_limit (``gpfrl_core.cartpole_limits``)."""
+    return cartpole_limits.failed(state[0], state[2], p.x_limit, p.theta_limit)
 
 
 @kernel
