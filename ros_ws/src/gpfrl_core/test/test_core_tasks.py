@@ -1,18 +1,24 @@
-"""The tasks around the learner: eq. 6.3 clustering, rewards, wheel speeds, task files."""
+"""The tasks around the learner: eq. 6.3 clustering, rewards, wheel speeds, the cart-pole and
+DC-motor tasks through the task interface, the runner's trial choreography, task files."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from gpfrl_core import GPFRL, cartpole_limits
+from gpfrl_core.runner import Runner
 from gpfrl_core.tasks import (
     CartPoleBalance,
     CartPoleTaskConfig,
+    DCMotorObservation,
     DCMotorTaskConfig,
     DCMotorTracking,
     KheperaAvoidance,
+    KheperaObservation,
     KheperaTaskConfig,
     load_task_file,
     make_task,
@@ -105,19 +111,141 @@ def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     np.testing.assert_allclose(task.wheel_speeds([36000.0, 0.0]), [0.0833, 0.0])
 
 
-def test_cartpole_and_dc_motor_tasks() -> None:
+def test_cartpole_task_through_the_interface() -> None:
     cp = CartPoleBalance(CartPoleTaskConfig())
-    assert cp.failed(np.array([2.4, 0.0, 0.0, 0.0])) and not cp.failed(np.zeros(4))
-    assert cp.force([42.0]) == 10.0
+    x = cp.observe([2.4, 0.0, 0.0, 0.0])
+    assert cp.failed(x) and cp.reward(x) == -1.0
+    upright = cp.observe(np.zeros(4))
+    assert not cp.failed(upright) and cp.reward(upright) == 0.0
+    # the plant's own limits are the task's (gpfrl_core.cartpole_limits)
+    assert cp.failed(cp.observe([0.0, 0.0, cartpole_limits.THETA_LIMIT, 0.0]))
+    assert not cp.failed(cp.observe([0.0, 0.0, np.nextafter(cartpole_limits.THETA_LIMIT, 0), 0]))
+    np.testing.assert_array_equal(cp.command([42.0]), [10.0])
+    with pytest.raises(ValueError, match="4 finite"):
+        cp.observe([0.0, np.nan, 0.0, 0.0])
+
+
+def _dc(t: float, angle_deg: float, ref_deg: float, speed: float = 0.0) -> DCMotorObservation:
+    return DCMotorObservation(t, math.radians(angle_deg), speed, math.radians(ref_deg))
+
+
+def test_dc_motor_task_per_controller_sample() -> None:
     dc = DCMotorTracking(DCMotorTaskConfig())
-    dc.restart(90.0, 90.0)
+    # the first sample: at rest at 0, reference 90 deg; the limits of a 90 deg step
+    np.testing.assert_allclose(dc.observe(_dc(0.0, 0.0, 90.0)), [90.0, 0.0])
     assert dc.iae_max == pytest.approx(1.8 + 8100 / 2000) and dc.itae_max == dc.iae_max / 10
-    np.testing.assert_allclose(dc.inputs(80.0, 0.1), [10.0, 0.0])
-    np.testing.assert_allclose(dc.inputs(85.0, 0.1), [5.0, -5.0])
-    assert dc.iae == pytest.approx(1.5) and dc.itae == pytest.approx(0.1 + 0.1)
-    assert not dc.failed()  # IAE 1.5 < 5.85, ITAE 0.2 < 0.585
-    dc.inputs(0.0, 1.0)  # a second at 90 degrees of error
-    assert dc.failed()
+    assert dc.iae == 0.0
+    # one control period later, turning at 1 rad/s towards the reference: the error falls
+    # at 57.3 deg/s, 5.73 units of 10 deg/s; IAE and ITAE grow by one rectangle
+    x = dc.observe(_dc(1e-4, 10.0, 90.0, speed=1.0))
+    np.testing.assert_allclose(x, [80.0, -math.degrees(1.0) / 10.0])
+    assert dc.iae == pytest.approx(80.0 * 1e-4) and dc.itae == pytest.approx(1e-4 * 80.0 * 1e-4)
+    assert not dc.failed(x) and dc.reward(x) == 0.0
+    # ten periods without a state (real-time plant): ten periods of error at once
+    dc.observe(_dc(11e-4, 10.0, 90.0))
+    assert dc.iae == pytest.approx(80.0 * 1e-4 + 80.0 * 1e-3)
+    # an inverted reference restarts the indices with the limits of its 180 deg change
+    x = dc.observe(_dc(12e-4, 90.0, -90.0))
+    assert x[0] == pytest.approx(-180.0) and dc.iae == 0.0
+    assert dc.iae_max == pytest.approx(1.8 + 180.0**2 / 2000)
+    for k in range(1, 2000):  # at 180 deg of error IAE reaches its 18 deg s after 0.1 s
+        x = dc.observe(_dc((12 + k) * 1e-4, 90.0, -90.0))
+        if dc.failed(x):
+            break
+    assert dc.failed(x) and dc.reward(x) == -1.0 and k == 1000
+    assert dc.iae == pytest.approx(18.0) and dc.itae < dc.itae_max
+    # a new trial starts where the plant is: limits for the error it starts with
+    dc.reset()
+    x = dc.observe(_dc(1.0, 30.0, -90.0))
+    assert not dc.failed(x) and dc.iae == 0.0
+    assert dc.iae_max == pytest.approx(1.8 + 120.0**2 / 2000)
+    np.testing.assert_array_equal(dc.command([100.0]), [24.0])
+    with pytest.raises(ValueError, match="finite"):
+        dc.observe(_dc(2.0, math.nan, 0.0))
+
+
+def test_the_text_s_and_fails_only_when_both_indices_are_over() -> None:
+    either = DCMotorTracking(DCMotorTaskConfig())
+    both = DCMotorTracking(DCMotorTaskConfig(fail_on_both=True))
+    for task in (either, both):
+        task.observe(_dc(0.0, 0.0, 90.0))
+        task.observe(_dc(0.2, 0.0, 90.0))  # IAE 18 over 5.85, ITAE 3.6 over 0.585
+        task.observe(_dc(0.2001, 90.0, 90.0))
+    assert either.failed(np.zeros(2)) and both.failed(np.zeros(2))
+    relaxed = DCMotorTracking(DCMotorTaskConfig(fail_on_both=True, itae_div=1e-3))
+    relaxed.observe(_dc(0.0, 0.0, 90.0))
+    relaxed.observe(_dc(0.1, 0.0, 90.0))  # IAE over, ITAE (0.9) under 5850
+    assert relaxed.iae >= relaxed.iae_max and not relaxed.failed(np.zeros(2))
+    rel_either = DCMotorTracking(DCMotorTaskConfig(itae_div=1e-3))
+    rel_either.observe(_dc(0.0, 0.0, 90.0))
+    rel_either.observe(_dc(0.1, 0.0, 90.0))
+    assert rel_either.failed(np.zeros(2))
+
+
+def test_khepera_task_through_the_interface() -> None:
+    task = KheperaAvoidance(KheperaTaskConfig(progress=0.5, max_wheel_speed=0.1,
+                                              output_scale=1.0))  # fmt: skip
+    ir = np.zeros(11)
+    ir[[3, 4]] = 0.5
+    x = task.observe(KheperaObservation(ir))
+    np.testing.assert_array_equal(x, task.inputs(ir))
+    assert not task.failed(x)
+    np.testing.assert_allclose(task.command([1.0, 1.0]), [0.1, 0.1])
+    np.testing.assert_allclose(task.reward(np.zeros(4)), 0.5)  # the commanded speeds
+    task.observe(KheperaObservation(ir, wheels=[0.0, 0.0]))  # reported with the reading
+    np.testing.assert_allclose(task.reward(np.zeros(4)), 0.0)
+    with pytest.raises(ValueError, match="finite IR"):
+        task.observe(KheperaObservation(np.full(11, np.nan)))
+    with pytest.raises(ValueError, match="finite IR"):
+        task.observe(KheperaObservation(np.zeros(5)))
+
+
+def _cartpole_runner(plant_resets: bool) -> Runner:
+    tf = load_task_file(TASKS / "cartpole.yaml")
+    return Runner(make_task(tf), GPFRL(tf.learner), plant_resets=plant_resets)
+
+
+def test_runner_resets_on_the_first_observation_and_learns_on_the_others() -> None:
+    runner = _cartpole_runner(plant_resets=True)
+    first = runner.step(np.zeros(4))
+    assert runner.learner.steps == 0 and first.command is not None and not first.new_trial
+    assert abs(first.command[0]) <= 10.0
+    runner.step(np.array([0.0, 0.0, 0.01, 0.0]))
+    assert runner.learner.steps == 1
+    # a failure: a terminal learning step with r = -1; the plant resets itself, so no command
+    fail = runner.step(np.array([0.0, 0.0, 0.3, 0.0]))
+    assert fail.command is None and fail.new_trial and np.all(fail.reward == -1.0)
+    assert runner.learner.steps == 2 and runner.trial == 1
+    assert runner.learner.state.counters[1] == 1  # one terminal step
+    # the plant's start state begins trial 1: a reset, not a step
+    start = runner.step(np.zeros(4))
+    assert start.command is not None and runner.learner.steps == 2
+
+
+def test_runner_starts_the_next_trial_at_once_when_the_plant_does_not_reset() -> None:
+    runner = _cartpole_runner(plant_resets=False)
+    runner.step(np.zeros(4))
+    fail = runner.step(np.array([0.0, 0.0, 0.3, 0.0]))
+    assert fail.command is not None and fail.new_trial and runner.trial == 1
+    assert runner.learner.steps == 1
+    runner.step(np.array([0.0, 0.0, 0.29, 0.0]))  # still past the limit, but a new trial's
+    assert runner.learner.steps == 2  # second observation: a step again, and a failure
+    assert runner.trial == 2
+
+
+def test_runner_sends_zero_for_a_diverged_learner_and_a_frozen_one_does_not_learn() -> None:
+    runner = _cartpole_runner(plant_resets=True)
+    runner.step(np.zeros(4))
+    runner.learner.state.w[:] = np.nan
+    step = runner.step(np.zeros(4))
+    assert step.diverged and np.all(step.command == 0.0)
+    frozen = _cartpole_runner(plant_resets=True)
+    frozen.learning = False
+    frozen.step(np.zeros(4))
+    w = frozen.learner.w.copy()
+    frozen.step(np.array([0.0, 0.0, 0.3, 0.0]))
+    assert frozen.learner.steps == 0 and frozen.trial == 1
+    np.testing.assert_array_equal(frozen.learner.w, w)
 
 
 @pytest.mark.parametrize(

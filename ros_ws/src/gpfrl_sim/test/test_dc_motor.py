@@ -1,5 +1,5 @@
 """The DC-motor plant (eq. 6.13-6.18) against hand computation and its invariants, and the
-benchmark's learning loop (appendix C's task) on a small scale."""
+benchmark's learning loop (the learning node's task, appendix C's protocol) on a small scale."""
 
 from __future__ import annotations
 
@@ -110,13 +110,54 @@ def test_class_steps_at_the_controller_rate() -> None:
         DCMotor(control_every=0)
 
 
-def test_failure_thresholds_of_eq_6_23_and_6_24() -> None:
-    task = _benchmark_module("_dc_motor_task")
-    t = task.TaskParams()
-    assert task.thresholds(90.0, t) == pytest.approx((1.8 + 8100 / 2000, (1.8 + 4.05) / 10))
-    assert task.failed(1.0, 0.6, 5.85, 0.585, t)  # the code: either index over its limit
-    assert not task.failed(1.0, 0.6, 5.85, 0.585, t._replace(fail_on_both=True))  # the text
-    assert task.error_rate(5.0, 0.0, t) == pytest.approx(1000.0)  # difference limited to 0.1
+def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
+    """The compiled loop of benchmarks/dc_motor.py and the node's own task and runner over the
+    plant class, fed the same states, end with the same learner, trial for trial."""
+    from gpfrl_core.runner import Runner
+    from gpfrl_core.tasks import DCMotorObservation, DCMotorTracking
+
+    bench = _benchmark_module("dc_motor")
+    task = sys.modules["_dc_motor_task"]
+    refs = np.array([90.0, -90.0, 90.0])
+    plant = DCMotorParams()
+    # a stricter ITAE and short segments: failures, retries and reference changes in 0.3 s
+    bench.VARIANTS["_short"] = ("test", {}, {"itae_div": 40.0, "segment": 0.1}, 0.5)
+    try:
+        compiled, settings, b = bench.make_learner("_short", 3)
+        records = np.zeros((3, len(task.SEG_COLUMNS)))
+        trials_at = np.zeros(3, dtype=np.int64)
+        used = task.run_schedule(compiled.params, compiled.state, compiled.rng, plant,
+                                 settings.params(), b, 10, np.radians(refs), 20, records,
+                                 trials_at, np.zeros((1, 4)), 0)  # fmt: skip
+        learner, settings, b = bench.make_learner("_short", 3)
+    finally:
+        del bench.VARIANTS["_short"]
+    runner = Runner(DCMotorTracking(settings), learner, plant_resets=True)
+    motor = DCMotor(plant)
+    motor.reset()
+    n_samples = round(b.segment / settings.period)
+    t, i, k, trials = 0.0, 0, 0, 1
+    while True:
+        theta, omega, _ = motor.state
+        step = runner.step(DCMotorObservation(t, theta, omega, math.radians(refs[i])))
+        k += 1
+        if step.command is None:  # a failure: the benchmark resets the plant, a new trial
+            if trials >= 20:
+                break
+            trials, k = trials + 1, 0
+            motor.reset()
+            continue
+        if k == n_samples:
+            i, k = i + 1, 0
+            if i == refs.size:
+                break
+        motor.step(float(step.command[0]))
+        t += settings.period
+    assert used == trials > 1 and runner.trial == trials - 1  # it failed, then passed
+    assert trials_at[-1] > 0
+    assert learner.steps == compiled.steps > 1000
+    np.testing.assert_array_equal(learner.w, compiled.w)
+    np.testing.assert_array_equal(learner.v, compiled.v)
 
 
 def test_learning_refines_the_prior_table_and_breaks_without_learning() -> None:
