@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gpfrl_ros</name>
+  <version>0.1.0</version>
+  <description>What every node of the project shares: parameters declared from one frozen table
+    and validated without ROS, and one main (signals, spin, exit codes).</description>
+  <maintainer email="maintainers@users.noreply.gpfrlon.example">GPFRL maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
