@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>gpfrl_core</exec_depend>
+  <exec_depend>gpfrl_ros</exec_depend>
   <exec_depend>khepera_driver</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -13,13 +13,26 @@ plant and publishes the new start state (same stamp): a failing step gives two s
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt32
 
-from gpfrl_sim._node_util import declare, run
-from gpfrl_sim.plant_node import STATE_QOS, PlantNode
+from gpfrl_ros import param, run
+from gpfrl_sim.plant_node import STATE_QOS, PlantNode, PlantSettings
 from gpfrl_sim.plants.cartpole import CartPole, CartPoleParams
+
+_DEFAULTS = CartPoleParams()
+
+
+@dataclass(frozen=True)
+class CartPoleSettings(PlantSettings):
+    tau: float = param(_DEFAULTS.tau, "Euler step (s)", above=0.0)
+    force_max: float = param(_DEFAULTS.force_max, "force limit (N)", above=0.0)
+    reset_spread: float = param(0.0, "uniform random offset +-this on every state component "
+                                "at each reset (0: start at rest, upright)",
+                                minimum=0.0)  # fmt: skip
+    seed: int = param(0, "seed of the reset offsets", minimum=0)
 
 
 class CartPoleNode(PlantNode):
@@ -27,16 +40,11 @@ class CartPoleNode(PlantNode):
     command_unit = "N"
 
     def __init__(self) -> None:
-        super().__init__("cartpole_sim")
-        defaults = CartPoleParams()
-        tau = declare(self, "tau", defaults.tau, "Euler step (s)", minimum=0.0, strict_min=True)
-        force_max = declare(self, "force_max", defaults.force_max, "force limit (N)",
-                            minimum=0.0, strict_min=True)  # fmt: skip
-        self.spread = declare(self, "reset_spread", 0.0, "uniform random offset +-this on every "
-                              "state component at each reset (0: start at rest, upright)",
-                              minimum=0.0)  # fmt: skip
-        seed = declare(self, "seed", 0, "seed of the reset offsets")
-        self.plant = CartPole(defaults._replace(tau=tau, force_max=force_max), seed=seed)
+        super().__init__("cartpole_sim", CartPoleSettings)
+        s = self.settings
+        tau = s.tau
+        self.spread = s.reset_spread
+        self.plant = CartPole(_DEFAULTS._replace(tau=tau, force_max=s.force_max), seed=s.seed)
         self.period = tau
         self.plant.reset(spread=self.spread)
         self.failures = 0
@@ -78,7 +86,7 @@ class CartPoleNode(PlantNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run(CartPoleNode, "cartpole_sim", args)
+    return run("cartpole_sim", CartPoleNode, args)
 
 
 if __name__ == "__main__":

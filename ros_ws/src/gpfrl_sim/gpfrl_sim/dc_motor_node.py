@@ -13,14 +13,30 @@ A step is ``control_every`` Euler steps of ``tau`` under one held voltage (1e-4 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from gpfrl_sim._node_util import declare, run
-from gpfrl_sim.plant_node import STATE_QOS, PlantNode
+from gpfrl_ros import param, run
+from gpfrl_sim.plant_node import STATE_QOS, PlantNode, PlantSettings
 from gpfrl_sim.plants import dc_motor
 from gpfrl_sim.plants.dc_motor import DCMotor, DCMotorParams
+
+_DEFAULTS = DCMotorParams()
+
+
+@dataclass(frozen=True)
+class DCMotorSettings(PlantSettings):
+    control_every: int = param(10, "plant Euler steps (of tau) per step, one voltage held over "
+                               "them", minimum=1)  # fmt: skip
+    tau: float = param(_DEFAULTS.tau, "Euler step (s)", above=0.0)
+    gear_ratio: float = param(_DEFAULTS.gear_ratio, "motor turns per output turn", above=0.0)
+    v_max: float = param(_DEFAULTS.v_max, "voltage limit (V)", above=0.0)
+    reference_amplitude: float = param(math.pi / 2.0, "reference level (rad), inverted every "
+                                       "reference_period")  # fmt: skip
+    reference_period: float = param(1.5, "seconds between inversions of the reference",
+                                    above=0.0)  # fmt: skip
 
 
 class DCMotorNode(PlantNode):
@@ -28,21 +44,12 @@ class DCMotorNode(PlantNode):
     command_unit = "V"
 
     def __init__(self) -> None:
-        super().__init__("dc_motor_sim")
-        defaults = DCMotorParams()
-        every = declare(self, "control_every", 10, "plant Euler steps (of tau) per step, one "
-                        "voltage held over them", minimum=1)  # fmt: skip
-        tau = declare(self, "tau", defaults.tau, "Euler step (s)", minimum=0.0, strict_min=True)
-        gear = declare(self, "gear_ratio", defaults.gear_ratio, "motor turns per output turn",
-                       minimum=0.0, strict_min=True)  # fmt: skip
-        v_max = declare(self, "v_max", defaults.v_max, "voltage limit (V)", minimum=0.0,
-                        strict_min=True)  # fmt: skip
-        self.amplitude = declare(self, "reference_amplitude", math.pi / 2.0, "reference level "
-                                 "(rad), inverted every reference_period")  # fmt: skip
-        self.ref_period = declare(self, "reference_period", 1.5, "seconds between inversions of "
-                                  "the reference", minimum=0.0, strict_min=True)  # fmt: skip
-        params = defaults._replace(tau=tau, gear_ratio=gear, v_max=v_max)
-        self.plant = DCMotor(params, control_every=every)
+        super().__init__("dc_motor_sim", DCMotorSettings)
+        s = self.settings
+        self.amplitude = s.reference_amplitude
+        self.ref_period = s.reference_period
+        params = _DEFAULTS._replace(tau=s.tau, gear_ratio=s.gear_ratio, v_max=s.v_max)
+        self.plant = DCMotor(params, control_every=s.control_every)
         self.plant.reset()
         self.period = self.plant.period
         self.state_pub = self.create_publisher(JointState, "dc_motor/state", STATE_QOS)
@@ -73,7 +80,7 @@ class DCMotorNode(PlantNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run(DCMotorNode, "dc_motor_sim", args)
+    return run("dc_motor_sim", DCMotorNode, args)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,8 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt32
 
-from gpfrl_sim._node_util import ParameterError, check_value, declare, run
+from gpfrl_ros import ParameterError, declare, param, run, specs
+from gpfrl_ros.parameters import check_value
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import WorldError, load_world
@@ -40,22 +41,60 @@ from gpfrl_sim.khepera.world import WorldError, load_world
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 
-#: Fault parameters: name -> (default, description, checks). They may change at run time.
-FAULTS: dict[str, tuple[Any, str, dict[str, Any]]] = {
-    "fault_latency": (0.0, "extra delay (s) before every reply", {"minimum": 0.0}),
-    "fault_latency_jitter": (0.0, "plus a uniform random delay in [0, this] s",
-                             {"minimum": 0.0}),
-    "fault_drop_probability": (0.0, "probability that a reply is not sent (the command still "
-                               "takes effect)", {"minimum": 0.0, "maximum": 1.0}),
-    "fault_garble_probability": (0.0, "probability that one byte of a reply (not its CR LF "
-                                 "terminator) is replaced by a random byte",
-                                 {"minimum": 0.0, "maximum": 1.0}),
-    "fault_link_drop_every": (0, "close the link after every this many replies (0: never); it "
-                              "comes back on a new pseudo-terminal, the symlink following",
-                              {"minimum": 0}),
-    "fault_link_down_time": (1.0, "seconds the link stays down after a drop",
-                             {"minimum": 0.0}),
-}  # fmt: skip
+#: The parameters that may change while the simulator runs: the faults.
+FAULTS = (
+    "fault_latency",
+    "fault_latency_jitter",
+    "fault_drop_probability",
+    "fault_garble_probability",
+    "fault_link_drop_every",
+    "fault_link_down_time",
+)
+
+
+@dataclass(frozen=True)
+class KheperaSimSettings:
+    world: str = param("arena", "world file: a YAML path or the name of a shipped world (arena, "
+                       "empty, corridor)", nonempty=True)  # fmt: skip
+    seed: int = param(0, "seed of the sensor noise and the faults", minimum=0)
+    port_link: str = param("/tmp/khepera3_sim", "symlink kept pointing at the pseudo-terminal "
+                           "('' for none)")  # fmt: skip
+    firmware_version: int = param(2, "firmware version of the B reply; below 3: 144.01 speed "
+                                  "units per mm/s, else 218.72", minimum=1)  # fmt: skip
+    firmware_revision: int = param(0, "firmware revision of the B reply", minimum=0)
+    real_time_factor: float = param(1.0, "simulated seconds per wall second when running "
+                                    "freely", above=0.0)  # fmt: skip
+    sim_step: float = param(0.02, "integration step (s of simulated time)", above=0.0,
+                            maximum=1.0)  # fmt: skip
+    step_on_request: bool = param(False, "advance one control_period per N request instead of "
+                                  "running freely")  # fmt: skip
+    control_period: float = param(0.05, "simulated seconds each N request advances with "
+                                  "step_on_request", above=0.0)  # fmt: skip
+    publish_clock: bool = param(True, "publish the simulated time on /clock (for nodes with "
+                                "use_sim_time)")  # fmt: skip
+    frame_id: str = param("map", "frame of sim/pose (the world's)", nonempty=True)
+    noise: bool = param(True, "sensor noise on (the response table's sd)")
+    braitenberg_speed: float = param(8000.0, "cruise speed of the Braitenberg mode (firmware "
+                                     "units)", minimum=0.0)  # fmt: skip
+    wheels_slip: bool = param(False, "against an obstacle the wheels slip (E, R: the commanded "
+                              "motion) instead of stalling")  # fmt: skip
+    fault_latency: float = param(0.0, "extra delay (s) before every reply", minimum=0.0,
+                                 read_only=False)  # fmt: skip
+    fault_latency_jitter: float = param(0.0, "plus a uniform random delay in [0, this] s",
+                                        minimum=0.0, read_only=False)  # fmt: skip
+    fault_drop_probability: float = param(0.0, "probability that a reply is not sent (the "
+                                          "command still takes effect)", minimum=0.0,
+                                          maximum=1.0, read_only=False)  # fmt: skip
+    fault_garble_probability: float = param(0.0, "probability that one byte of a reply (not its "
+                                            "CR LF terminator) is replaced by a random byte",
+                                            minimum=0.0, maximum=1.0,
+                                            read_only=False)  # fmt: skip
+    fault_link_drop_every: int = param(0, "close the link after every this many replies (0: "
+                                       "never); it comes back on a new pseudo-terminal, the "
+                                       "symlink following", minimum=0,
+                                       read_only=False)  # fmt: skip
+    fault_link_down_time: float = param(1.0, "seconds the link stays down after a drop",
+                                        minimum=0.0, read_only=False)  # fmt: skip
 
 
 @dataclass
@@ -84,54 +123,26 @@ class KheperaSimNode(Node):
 
     def __init__(self) -> None:
         super().__init__("khepera_sim")
-        world_spec = declare(self, "world", "arena", "world file: a YAML path or the name of a "
-                             "shipped world (arena, empty, corridor)")  # fmt: skip
-        seed = declare(self, "seed", 0, "seed of the sensor noise and the faults")
-        self.port_link = declare(self, "port_link", "/tmp/khepera3_sim", "symlink kept pointing "
-                                 "at the pseudo-terminal ('' for none)")  # fmt: skip
-        version = declare(
-            self,
-            "firmware_version",
-            2,
-            "firmware version of the B reply; below 3: 144.01 speed units per mm/s, else 218.72",
-            minimum=1,
-        )
-        revision = declare(self, "firmware_revision", 0, "firmware revision of the B reply",
-                           minimum=0)  # fmt: skip
-        self.rtf = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second "
-                           "when running freely", minimum=0.0, strict_min=True)  # fmt: skip
-        self.sim_step = declare(self, "sim_step", 0.02, "integration step (s of simulated time)",
-                                minimum=0.0, strict_min=True, maximum=1.0)  # fmt: skip
-        self.step_on_request = declare(
-            self,
-            "step_on_request",
-            False,
-            "advance one control_period per N request instead of running freely",
-        )
-        self.control_period = declare(self, "control_period", 0.05, "simulated seconds each N "
-                                      "request advances with step_on_request", minimum=0.0,
-                                      strict_min=True)  # fmt: skip
-        self.publish_clock = declare(self, "publish_clock", True, "publish the simulated time "
-                                     "on /clock (for nodes with use_sim_time)")  # fmt: skip
-        self.frame_id = declare(self, "frame_id", "map", "frame of sim/pose (the world's)")
-        noise = declare(self, "noise", True, "sensor noise on (the response table's sd)")
-        braitenberg_speed = declare(self, "braitenberg_speed", 8000.0, "cruise speed of the "
-                                    "Braitenberg mode (firmware units)", minimum=0.0)  # fmt: skip
-        wheels_slip = declare(self, "wheels_slip", False, "against an obstacle the wheels "
-                              "slip (E, R: the commanded motion) instead of stalling")  # fmt: skip
-        self.faults: dict[str, Any] = {}
-        for name, (default, description, checks) in FAULTS.items():
-            self.faults[name] = declare(self, name, default, description, read_only=False,
-                                        **checks)  # fmt: skip
+        s = self.settings = declare(self, KheperaSimSettings)
+        world_spec, seed = s.world, s.seed
+        version, revision = s.firmware_version, s.firmware_revision
+        self.port_link = s.port_link
+        self.rtf = s.real_time_factor
+        self.sim_step = s.sim_step
+        self.step_on_request = s.step_on_request
+        self.control_period = s.control_period
+        self.publish_clock = s.publish_clock
+        self.frame_id = s.frame_id
+        self.faults: dict[str, Any] = {name: getattr(s, name) for name in FAULTS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         try:
             world = load_world(world_spec)
         except WorldError as error:
             raise ParameterError(f"parameter 'world': {error}") from None
-        params = KheperaSimParams(firmware_version=version, noise=noise,
-                                  braitenberg_speed=braitenberg_speed,
-                                  wheels_slip=wheels_slip)  # fmt: skip
+        params = KheperaSimParams(firmware_version=version, noise=s.noise,
+                                  braitenberg_speed=s.braitenberg_speed,
+                                  wheels_slip=s.wheels_slip)  # fmt: skip
         try:
             self.sim = KheperaSim(world, params, seed=seed)
         except ValueError as error:
@@ -172,13 +183,13 @@ class KheperaSimNode(Node):
     # --- parameters ----------------------------------------------------------------------
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        table = specs(KheperaSimSettings)
         updates = {}
         for p in params:
             if p.name not in FAULTS:
                 continue
-            default, _, checks = FAULTS[p.name]
             try:
-                updates[p.name] = check_value(p.name, p.value, type(default), **checks)
+                updates[p.name] = check_value(p.name, table[p.name][1], p.value)
             except ParameterError as error:
                 return SetParametersResult(successful=False, reason=str(error))
         self.faults.update(updates)
@@ -332,7 +343,7 @@ class KheperaSimNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run(KheperaSimNode, "khepera_sim", args)
+    return run("khepera_sim", KheperaSimNode, args)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -23,31 +24,40 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from gpfrl_sim._node_util import declare
+from gpfrl_ros import declare, param
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+@dataclass(frozen=True)
+class PlantSettings:
+    """The parameters every plant node has; each plant's settings extend them."""
+
+    lockstep: bool = param(False, "one plant step per command received (else real time, at "
+                           "real_time_factor)")  # fmt: skip
+    real_time_factor: float = param(1.0, "simulated seconds per wall second in real-time mode",
+                                    above=0.0)  # fmt: skip
+    rate: float = param(50.0, "state messages per wall second in real-time mode", above=0.0)
+    publish_clock: bool = param(False, "publish the plant's time on /clock")
+
+
 class PlantNode(Node):
-    """Base of the plant nodes: subclasses set ``period`` and implement ``plant_step``,
-    ``publish_state`` and the command's limit."""
+    """Base of the plant nodes: subclasses pass their settings class, set ``period`` and
+    implement ``plant_step``, ``publish_state`` and the command's limit."""
 
     command_topic = ""
     command_unit = ""
     period = 0.0  # simulated seconds per plant step
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, settings: type[PlantSettings]) -> None:
         super().__init__(name)
-        self.lockstep = declare(self, "lockstep", False, "one plant step per command received "
-                                "(else real time, at real_time_factor)")  # fmt: skip
-        self.rtf = declare(self, "real_time_factor", 1.0, "simulated seconds per wall second "
-                           "in real-time mode", minimum=0.0, strict_min=True)  # fmt: skip
-        self.rate = declare(self, "rate", 50.0, "state messages per wall second in real-time "
-                            "mode", minimum=0.0, strict_min=True)  # fmt: skip
-        self.publish_clock = declare(self, "publish_clock", False, "publish the plant's time "
-                                     "on /clock")  # fmt: skip
+        self.settings = declare(self, settings)
+        self.lockstep = self.settings.lockstep
+        self.rtf = self.settings.real_time_factor
+        self.rate = self.settings.rate
+        self.publish_clock = self.settings.publish_clock
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
         self.command = 0.0
         self.steps = 0
