@@ -1,7 +1,10 @@
 """The learning node: ``ros2 run gpfrl_core gpfrl_node``.
 
 It runs one task (parameter ``task``) with the GPFRL learner of that task's file (parameter
-``config``, default the shipped ``config/tasks/<task>.yaml``):
+``config``, default the shipped ``config/tasks/<task>.yaml``). What an observation means, the
+rewards, failures and commands are the task's (``gpfrl_core.tasks``), the trials the runner's
+(``gpfrl_core.runner``); the node adds one adapter per task (``ADAPTERS``: topics, QoS and the
+conversion of messages to observations and of commands to messages):
 
 * ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
   the driver's order, sensor-data QoS) and ``wheel_speed`` (std_msgs/Float64MultiArray, the
@@ -10,35 +13,32 @@ It runs one task (parameter ``task``) with the GPFRL learner of that task's file
 * ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``;
   reliable, transient-local as the plant publishes it) in,
   ``cartpole/force`` (std_msgs/Float64, N) out;
-* ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``) and
-  ``dc_motor/reference`` (std_msgs/Float64, rad) in (both reliable, transient-local),
-  ``dc_motor/voltage`` (std_msgs/Float64, V) out.
+* ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``: angle and speed,
+  stamped with the plant's time) and ``dc_motor/reference`` (std_msgs/Float64, rad) in (both
+  reliable, transient-local), ``dc_motor/voltage`` (std_msgs/Float64, V) out; one voltage per
+  state, also for the state that fails a trial (the plant does not reset: the next trial
+  starts there).
 
 It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
 reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
 ``table_period`` seconds, ``rule_table`` (rho_jk with its layout). The policy is loaded from
 ``policy_file`` at start when it exists and saved there atomically every ``save_period``
-seconds and on shutdown (SIGINT, SIGTERM).
+seconds and on shutdown (any of gpfrl_ros's stop signals; exit code 1 if that save fails).
 """
 
 from __future__ import annotations
 
 import math
 import os
-import signal
 import sys
-import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
@@ -53,6 +53,7 @@ from gpfrl_core.tasks import (
     make_task,
     task_file_path,
 )
+from gpfrl_ros import ParameterError, declare, param, run
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # The plants' state and reference topics (gpfrl_sim's cartpole_sim, dc_motor_sim) are
@@ -195,38 +196,43 @@ ADAPTERS: dict[str, type[Adapter]] = {
 }
 
 
+@dataclass(frozen=True)
+class GpfrlSettings:
+    """The node's parameters (``config/gpfrl_node.yaml``)."""
+
+    task: str = param("khepera_avoidance", "the task", choices=TASKS)
+    config: str = param("", "task file (YAML); empty: the shipped file of the task")
+    learning: bool = param(True, "false freezes the policy and only exploits it")
+    policy_file: str = param("", "learned policy (.npz); empty: "
+                             "$ROS_HOME/gpfrl/<task>_policy.npz")  # fmt: skip
+    save_period: float = param(30.0, "seconds between saves; 0: on shutdown only", minimum=0.0)
+    seed: int = param(-1, "learner seed; -1: the configuration's", minimum=-1)
+    table_period: float = param(1.0, "seconds between gpfrl/rule_table messages; 0: never",
+                                minimum=0.0)  # fmt: skip
+
+
 class GpfrlNode(Node):
     """GPFRL learning online on one task over topics."""
 
     def __init__(self) -> None:
         super().__init__("gpfrl_node")
-        p = self._declare
-        task = p("task", "khepera_avoidance", f"one of {', '.join(TASKS)}")
-        config = p("config", "", "task file (YAML); empty: the shipped file of the task")
-        self.learning: bool = p("learning", True, "false freezes the policy and only exploits it")
-        policy = p(
-            "policy_file", "", "learned policy (.npz); empty: $ROS_HOME/gpfrl/<task>_policy.npz"
-        )
-        self.save_period: float = p(
-            "save_period", 30.0, "seconds between saves; 0: on shutdown only"
-        )
-        seed = p("seed", -1, "learner seed; -1: the configuration's")
-        table_period = p("table_period", 1.0, "seconds between gpfrl/rule_table messages; 0: never")
-        if task not in TASKS:
-            raise ValueError(f"parameter task: {task!r} is not one of {', '.join(TASKS)}")
-        if self.save_period < 0.0 or not math.isfinite(self.save_period):
-            raise ValueError(f"parameter save_period: must be >= 0, got {self.save_period}")
-        if table_period < 0.0:
-            raise ValueError(f"parameter table_period: must be >= 0, got {table_period}")
+        s = declare(self, GpfrlSettings)
+        self.settings = s
+        self.learning = s.learning
+        self.save_period = s.save_period
         try:
-            tf = load_task_file(config or task_file_path(task))
+            tf = load_task_file(s.config or task_file_path(s.task))
         except ConfigError as exc:
-            raise ValueError(f"parameter config: {exc}") from exc
-        if tf.task != task:
-            raise ValueError(f"parameter config: the file is for task {tf.task!r}, not {task!r}")
-        self.task_name = task
-        self.policy_file = Path(policy).expanduser() if policy else default_policy_file(task)
-        learner_cfg = tf.learner if seed < 0 else tf.learner.replace(seed=seed)
+            raise ParameterError(f"parameter 'config': {exc}") from exc
+        if tf.task != s.task:
+            raise ParameterError(
+                f"parameter 'config': the file is for task {tf.task!r}, not {s.task!r}"
+            )
+        self.task_name = s.task
+        self.policy_file = (
+            Path(s.policy_file).expanduser() if s.policy_file else default_policy_file(s.task)
+        )
+        learner_cfg = tf.learner if s.seed < 0 else tf.learner.replace(seed=s.seed)
         self.learner = self._load_or_create(learner_cfg)
         warm_up(self.learner)
 
@@ -236,35 +242,30 @@ class GpfrlNode(Node):
         self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
         self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
-        self.adapter = ADAPTERS[task](self, self.on_observation)
+        self.adapter = ADAPTERS[s.task](self, self.on_observation)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
         if self.save_period > 0.0:
             self.create_timer(self.save_period, self.save)
-        if table_period > 0.0:
-            self.create_timer(table_period, self.publish_table)
+        if s.table_period > 0.0:
+            self.create_timer(s.table_period, self.publish_table)
         self.get_logger().info(
-            f"task {task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
+            f"task {s.task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
             f"learning {'on' if self.learning else 'off (frozen policy)'}, "
             f"policy {self.policy_file}"
         )
 
     # --- set-up ----------------------------------------------------------------------------------
-    def _declare(self, name: str, default: Any, description: str) -> Any:
-        return self.declare_parameter(
-            name, default, ParameterDescriptor(description=description)
-        ).value
-
     def _load_or_create(self, cfg: Any) -> GPFRL:
         if not self.policy_file.exists():
             return GPFRL(cfg)
         try:
             learner = GPFRL.load(self.policy_file)
         except PolicyFileError as exc:
-            raise ValueError(f"parameter policy_file: {exc}") from exc
+            raise ParameterError(f"parameter 'policy_file': {exc}") from exc
         if learner.n_inputs != len(cfg.inputs) or learner.n_agents != len(cfg.agents):
-            raise ValueError(
-                f"parameter policy_file: {self.policy_file} has {learner.n_inputs} inputs and "
+            raise ParameterError(
+                f"parameter 'policy_file': {self.policy_file} has {learner.n_inputs} inputs and "
                 f"{learner.n_agents} agents; the task needs {len(cfg.inputs)} and {len(cfg.agents)}"
             )
         if learner.config != cfg:
@@ -302,11 +303,21 @@ class GpfrlNode(Node):
     def publish_table(self) -> None:
         self.pub_table.publish(float_array(self.learner.rule_probabilities(), ("rule", "agent")))
 
-    def save(self) -> None:
+    def save(self) -> bool:
+        """Write the policy (atomically); False, with the error logged, when it cannot."""
         try:
             self.learner.save(self.policy_file)
         except OSError as exc:
             self.get_logger().error(f"cannot save the policy to {self.policy_file}: {exc}")
+            return False
+        return True
+
+    def close(self) -> int:
+        """On shutdown: save the policy; 1 (the exit code) when it cannot be saved."""
+        if not self.save():
+            return 1
+        print(f"gpfrl_node: saved the policy to {self.policy_file}", file=sys.stderr, flush=True)
+        return 0
 
 
 def warm_up(learner: GPFRL) -> None:
@@ -337,35 +348,9 @@ def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run until SIGINT or SIGTERM, save the policy, exit 0 (2 for a bad parameter).
-
-    The signals only set an event that the spin loop checks between callbacks: rclpy's own
-    handler shut the context down under a running callback, so a busy node (learning in
-    lockstep with a plant) died with RCLError instead of exiting 0."""
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = GpfrlNode()
-    except ValueError as exc:
-        print(f"gpfrl_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-    except ExternalShutdownException:
-        pass
-    finally:
-        node.save()
-        print(f"gpfrl_node: saved the policy to {node.policy_file}", file=sys.stderr)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Run until a stop signal, save the policy; exit 0, 2 for a bad parameter, 1 when the
+    policy cannot be saved (gpfrl_ros.run)."""
+    return run("gpfrl_node", GpfrlNode, args)
 
 
 if __name__ == "__main__":

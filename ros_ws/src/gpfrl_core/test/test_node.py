@@ -3,6 +3,7 @@ state, keeps its policy across restarts, refuses bad parameters."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import uuid
 from pathlib import Path
@@ -186,11 +187,33 @@ def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
 
 
 @pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"task": "hover"}, "parameter 'task': must be one of khepera_avoidance, cartpole, "),
+        ({"save_period": -1.0}, "parameter 'save_period': must be >= 0"),
+        ({"save_period": "soon"}, "parameter 'save_period': must be a number"),
+        ({"table_period": math.inf}, "parameter 'table_period': must be finite"),
+        ({"table_period": math.nan}, "parameter 'table_period': must be finite"),
+        ({"learning": "maybe"}, "parameter 'learning': must be true or false"),
+        ({"seed": 1e21}, "parameter 'seed': must be an integer"),
+        ({"seed": -2}, "parameter 'seed': must be >= -1"),
+    ],
+)
+def test_the_node_s_settings_refuse_bad_values(values: dict, message: str) -> None:
+    from gpfrl_core.node import GpfrlSettings
+    from gpfrl_ros import ParameterError, validate
+
+    with pytest.raises(ParameterError) as err:
+        validate(GpfrlSettings, values)
+    assert str(err.value).startswith(message)
+    assert validate(GpfrlSettings, {"save_period": 0, "seed": 3}).save_period == 0.0
+
+
+@pytest.mark.parametrize(
     ("param", "message"),
     [
-        ("task:=hover", "parameter task: 'hover' is not one of"),
-        ("save_period:=-1.0", "parameter save_period: must be >= 0"),
-        ("config:=/nonexistent.yaml", "parameter config: /nonexistent.yaml: cannot read"),
+        ("learning:=maybe", "parameter 'learning': must be true or false"),
+        ("config:=/nonexistent.yaml", "parameter 'config': /nonexistent.yaml: cannot read"),
     ],
 )
 def test_bad_parameters_are_refused_naming_the_parameter(
@@ -199,5 +222,19 @@ def test_bad_parameters_are_refused_naming_the_parameter(
     out = subprocess.run(
         [str(NODE), "--ros-args", "-p", param], capture_output=True, text=True, timeout=60
     )
-    assert out.returncode == 2
-    assert message in out.stderr
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr, out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.startswith("gpfrl_node: ")]
+    assert len(lines) == 1 and lines[0].startswith(f"gpfrl_node: {message}"), out.stderr
+
+
+def test_a_policy_that_cannot_be_saved_makes_the_exit_code_1(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder\n")
+    node = _start(ros_process, f"/t{uuid.uuid4().hex[:8]}", blocker / "policy.npz",
+                  "save_period:=0.0")  # fmt: skip
+    node.wait_for_output("task khepera_avoidance")
+    assert node.stop(check=False) == 1
+    assert "cannot save the policy" in node.output()
