@@ -1,7 +1,7 @@
 """The DC-motor task's per-sample equations (section 6.3.2): the error inputs, the IAE/ITAE
 performance index (eq. 6.19-6.25) and the voltage, as kernels shared by the learning node's
 task (:class:`gpfrl_core.tasks.DCMotorTracking`) and the compiled benchmark loop, so that both
-take the same learning steps. docs/dc_motor_task.md gives the reading and the units.
+take the same learning steps (docs/gpfrl.md, "DC motor", gives the reading).
 
 A controller *sample* is one plant state per control period (``period``, 1e-4 s: what
 ``dc_motor_sim`` publishes once per command in lock-step). Per sample, with the angle theta and

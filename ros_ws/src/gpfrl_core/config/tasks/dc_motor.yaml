@@ -4,7 +4,7 @@
 # rate_unit (units of 10 deg/s, limited to +-rate_limit, 0 at a trial's start), IAE/ITAE
 # failure (eq. 6.23-6.25: IAE_max = iae_base + delta^2 / iae_jump_div, ITAE_max = IAE_max /
 # itae_div; fail_on_both: the text's "and" instead of the code's "or"), +-voltage_max V.
-# docs/dc_motor_task.md gives the reading.
+# docs/gpfrl.md ("DC motor") gives the reading.
 task: dc_motor
 learner: dc_motor
 settings: {period: 1.0e-4, rate_unit: 10.0, rate_limit: 1000.0, iae_base: 1.8,

@@ -28,7 +28,7 @@ gear head), chosen because:
   12.6 of the 18 allowed for a 180 deg inversion (N = 50: 4.3 and 15.6; N = 20: 2.1 and 6.5,
   but a 4x stiffer, chattering load; N = 100: 8.0 and 30.9, failing at every step);
 * the error-rate membership functions (Table 6.12, up to +-70 units of 10 deg/s, see
-  ``benchmarks/_dc_motor_task.py``) then span the speeds the output actually reaches.
+  ``gpfrl_core.performance``) then span the speeds the output actually reaches.
 
 The load's inertia is *not* reflected by default: eq. 6.14 has the rotor's J only and the load
 enters as a torque. Reflecting it (0.125 kg m^2 / N^2, 23x the rotor at N = 40) is physically
