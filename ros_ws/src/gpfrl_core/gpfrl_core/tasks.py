@@ -303,6 +303,11 @@ class DCMotorObservation(NamedTuple):
     reference: float
 
 
+def _memory_slot(slot: int, doc: str) -> Any:
+    """A read-only view of one slot of a tracking memory (``gpfrl_core.performance``)."""
+    return property(lambda self: float(self.memory[slot]), doc=doc)
+
+
 class DCMotorTracking:
     """Error inputs, the IAE/ITAE performance index of eq. 6.19-6.25, the voltage (the kernels
     of ``gpfrl_core.performance``, which the benchmark's compiled loop runs too)."""
@@ -348,26 +353,11 @@ class DCMotorTracking:
         performance.begin_trial(self.memory)
         self._failed = False
 
-    @property
-    def reference(self) -> float:
-        """The reference (deg) of the current segment (NaN before the first observation)."""
-        return float(self.memory[performance.REF])
-
-    @property
-    def iae(self) -> float:
-        return float(self.memory[performance.IAE])
-
-    @property
-    def itae(self) -> float:
-        return float(self.memory[performance.ITAE])
-
-    @property
-    def iae_max(self) -> float:
-        return float(self.memory[performance.IAE_MAX])
-
-    @property
-    def itae_max(self) -> float:
-        return float(self.memory[performance.ITAE_MAX])
+    reference = _memory_slot(performance.REF, "reference (deg) of the current segment")
+    iae = _memory_slot(performance.IAE, "IAE (deg s) since the indices restarted")
+    itae = _memory_slot(performance.ITAE, "ITAE (deg s^2) since the indices restarted")
+    iae_max = _memory_slot(performance.IAE_MAX, "eq. 6.23's limit of the current segment")
+    itae_max = _memory_slot(performance.ITAE_MAX, "eq. 6.24's limit of the current segment")
 
 
 # --- task files ----------------------------------------------------------------------------------

@@ -104,6 +104,15 @@ def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(
     np.testing.assert_array_equal(again.v, saved.v)
 
 
+def _plant_qos() -> Any:
+    """The plants' state QoS (gpfrl_sim.plant_node.STATE_QOS): the node's subscriptions are
+    transient-local, which a volatile publisher does not match."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+
+
 def test_cartpole_task_ends_a_trial_on_failure(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
@@ -117,13 +126,7 @@ def test_cartpole_task_ends_a_trial_on_failure(
     trials: list = []
     io.create_subscription(Float64, "cartpole/force", forces.append, 10)
     io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
-    # the plant's QoS (gpfrl_sim.plant_node.STATE_QOS): the node's subscription is
-    # transient-local, which a volatile publisher does not match
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    state_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-    pub = io.create_publisher(JointState, "cartpole/state", state_qos)
+    pub = io.create_publisher(JointState, "cartpole/state", _plant_qos())
     wait_for_subscriber(io, f"{ns}/cartpole/state")
     wait_for_publisher(io, f"{ns}/cartpole/force")
     upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
@@ -139,9 +142,6 @@ def test_cartpole_task_ends_a_trial_on_failure(
 def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
-    import math
-
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.time import Time
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, UInt64
@@ -155,10 +155,8 @@ def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
     io.create_subscription(Float64, "dc_motor/voltage", volts.append, 10)
     io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
     io.create_subscription(UInt64, "gpfrl/step", steps.append, 10)
-    state_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-    ref_pub = io.create_publisher(Float64, "dc_motor/reference", state_qos)
-    state_pub = io.create_publisher(JointState, "dc_motor/state", state_qos)
+    ref_pub = io.create_publisher(Float64, "dc_motor/reference", _plant_qos())
+    state_pub = io.create_publisher(JointState, "dc_motor/state", _plant_qos())
     wait_for_subscriber(io, f"{ns}/dc_motor/state")
     wait_for_subscriber(io, f"{ns}/dc_motor/reference")
     wait_for_publisher(io, f"{ns}/dc_motor/voltage")
