@@ -38,6 +38,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "khepera_driver": "workspace",
     "gpfrl_sim": "workspace",
     "gpfrl_bringup": "workspace",
+    "gpfrl_ros": "workspace",
 }
 
 
