@@ -173,10 +173,10 @@ class DCMotorAdapter(Adapter):
             self.on_state(state)
 
     def on_state(self, msg: JointState) -> None:
-        if "shaft" not in msg.name:
-            return
-        i = list(msg.name).index("shaft")
+        i = list(msg.name).index("shaft") if "shaft" in msg.name else len(msg.position)
         if i >= len(msg.position) or i >= len(msg.velocity):
+            self.node.get_logger().warn("ignored dc_motor/state without the shaft's angle and "
+                                        "speed", throttle_duration_sec=5.0)  # fmt: skip
             return
         if self.reference is None:
             self.pending = msg
