@@ -28,3 +28,44 @@ def test_printed_appendix_b_diverges_to_nan_as_the_notes_say() -> None:
     assert result["outcome"] == "diverged (NaN)" and result["trials"] == 1
     guarded = bench.run_one(bench.VARIANTS["guarded"], 0, 50, 10_000)
     assert guarded["outcome"] == "failed"  # a finite guard: every trial fails
+
+
+def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
+    """The compiled loop of the cart-pole benchmarks and the node's own task and runner over
+    the plant class (which resets itself after a failure, as cartpole_sim does) end with the
+    same learner, trial for trial: one failure test (gpfrl_core.cartpole_limits) for both."""
+    import numpy as np
+    from _cartpole_loop import run
+
+    from gpfrl_core import GPFRL
+    from gpfrl_core.runner import Runner
+    from gpfrl_core.tasks import load_task_file, make_task, task_file_path
+    from gpfrl_sim.plants.cartpole import CartPole, CartPoleParams
+
+    tf = load_task_file(task_file_path("cartpole"))  # the node's: config/cartpole_improved.yaml
+    compiled, learner = GPFRL(tf.learner.replace(seed=7)), GPFRL(tf.learner.replace(seed=7))
+    max_trials, max_steps = 15, 3000
+    _, used, total = run(compiled.params, compiled.state, compiled.rng, CartPoleParams(),
+                         max_trials, max_steps, True, np.zeros(max_trials + 1, dtype=np.int64),
+                         np.zeros(3))  # fmt: skip
+    runner = Runner(make_task(tf), learner, plant_resets=True)
+    plant = CartPole()
+    step = runner.step(plant.reset())
+    trials, steps, plant_steps = 0, 0, 0
+    while True:
+        state, _ = plant.step(float(step.command[0]))
+        steps, plant_steps = steps + 1, plant_steps + 1
+        step = runner.step(state)
+        if step.command is None:  # the failing state: the plant starts the next trial
+            trials, steps = trials + 1, 0
+            if trials >= max_trials:
+                break
+            step = runner.step(plant.reset())
+        elif steps >= max_steps:
+            trials += 1
+            break
+    assert used == trials > 1 and runner.trial == trials - (steps >= max_steps)
+    assert plant_steps == total
+    assert learner.steps == compiled.steps == total  # one learning step per plant step
+    np.testing.assert_array_equal(learner.w, compiled.w)
+    np.testing.assert_array_equal(learner.v, compiled.v)

@@ -84,11 +84,9 @@ class Runner:
         else:
             failed = self.task.failed(x)
             r = self.task.reward(x)
-            if self.learning:
-                u = self.learner.step(x, r, failed)
-            else:
-                u = self.learner.exploit(x)
-            if failed:
+            if failed:  # a terminal step, and no action in the state that failed
+                if self.learning:
+                    self.learner.observe(x, r, True)
                 self.trial += 1
                 new_trial = True
                 self.task.reset()
@@ -96,6 +94,10 @@ class Runner:
                     self._start = True
                     return Step(None, r, False, True)
                 u = self.learner.reset(self.task.observe(observation))
+            elif self.learning:
+                u = self.learner.step(x, r)
+            else:
+                u = self.learner.exploit(x)
         command = self.task.command(u)
         if np.all(np.isfinite(command)):
             return Step(command, r, False, new_trial)
