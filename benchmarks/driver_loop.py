@@ -32,7 +32,7 @@ from _common import Progress, announce, parser, pyplot, write_results
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: tests.*
 
-from khepera_driver import protocol
+from khepera3.protocol import format_reply, parse_command
 from khepera_driver.client import KheperaClient
 from tests.khepera_peer import KheperaPeer
 
@@ -52,9 +52,9 @@ def make_peer(link: Path, rng: np.random.Generator, latency: float) -> tuple[Khe
         letter = line[:1].decode("latin-1")
         if letter == "N":
             peer.timestamp += 1
-            reply = protocol.format_ir_reply(rng.integers(0, 4096, 11).tolist(), peer.timestamp)
+            reply = format_reply("n", *rng.integers(0, 4096, 11).tolist(), peer.timestamp)
         else:
-            reply = peer.answer(protocol.parse_command(line))
+            reply = peer.answer(parse_command(line))
         if letter in counts:
             counts[letter][0] += 1
             counts[letter][1] += len(line) + 1 + len(reply)
@@ -119,7 +119,7 @@ def node_loop(port: str, rate_hz: float, seconds: float) -> dict:
     # The benchmark's wheel command (5-digit fields, as in the client loops), as if it came
     # from wheel_cmd; the watchdog is out of the way.
     speed = COMMAND[0] / 218720.0  # firmware 3.0 units per m/s
-    node._accept(speed, -speed, "benchmark")
+    node.cycle.accept(speed, -speed, "benchmark")
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     stop = threading.Event()
@@ -131,16 +131,16 @@ def node_loop(port: str, rate_hz: float, seconds: float) -> dict:
     thread = threading.Thread(target=spin, daemon=True)
     thread.start()
     deadline = time.monotonic() + 10.0
-    while node.counts["cycles"] == 0 and time.monotonic() < deadline:
+    while node.cycle.counts["cycles"] == 0 and time.monotonic() < deadline:
         time.sleep(0.01)
-    first, t0 = node.counts["cycles"], time.monotonic()
+    first, t0 = node.cycle.counts["cycles"], time.monotonic()
     time.sleep(seconds)
-    cycles, elapsed = node.counts["cycles"] - first, time.monotonic() - t0
-    rate_window = node.loop_rate()
+    cycles, elapsed = node.cycle.counts["cycles"] - first, time.monotonic() - t0
+    rate_window = node.cycle.loop_rate()
     rtt = node.stats.mean_rtt
     stop.set()
     thread.join(2.0)
-    node.shutdown()
+    node.close()
     executor.shutdown()
     node.destroy_node()
     context.try_shutdown()

@@ -8,7 +8,8 @@ also meets walls and obstacles and the collision code runs):
   ``sense`` per step);
 * ``protocol``: the same through :class:`~gpfrl_sim.khepera.protocol_server.ProtocolServer`,
   as the node answers the driver in ``step_on_request`` mode: a ``D`` line when the speeds
-  change and an ``N`` line per step, parsed and formatted (no pseudo-terminal, no ROS).
+  change and an ``N`` line per step (encoded as the driver does, framed and parsed by the
+  shared robot side of :mod:`khepera3`, formatted; no pseudo-terminal, no ROS).
 
 The process is pinned to one CPU where the OS allows. Target: at least 100x real time. Writes
 ``results.json`` and ``khepera_sim_speed.png`` under ``--out``
@@ -29,6 +30,7 @@ from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim
 from gpfrl_sim.khepera.world import load_world
+from khepera3.protocol import encode_read_ir, encode_set_speed
 
 NAME = "khepera_sim_speed"
 STEP = 0.02  # s
@@ -72,7 +74,7 @@ def run_protocol(world_name: str, seed: int, seconds: float, label: str) -> dict
     steps = round(seconds / STEP)
     per_segment = round(1.0 / STEP)
     table = speeds(rng, steps // per_segment + 1).round().astype(int)
-    server.feed(b"N\n")
+    server.feed(encode_read_ir())
     sim.reset()
     progress = Progress(label, steps)
     replies = 0
@@ -80,9 +82,9 @@ def run_protocol(world_name: str, seed: int, seconds: float, label: str) -> dict
     for k in range(steps):
         if k % per_segment == 0:
             left, right = table[k // per_segment]
-            replies += len(server.feed(f"D,l{left},l{right}\n".encode()))
+            replies += len(server.feed(encode_set_speed(int(left), int(right))))
             progress.update(k)
-        replies += len(server.feed(b"N\n"))
+        replies += len(server.feed(encode_read_ir()))
     wall = time.perf_counter() - t0
     progress.update(steps)
     assert server.errors == 0 and replies == steps + (steps + per_segment - 1) // per_segment

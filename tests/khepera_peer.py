@@ -6,11 +6,13 @@
         peer.received                                        # every command line, in order
 
 A thread answers the protocol (``N``, ``O``, ``E``, ``D``, ``B``, ``A``, ``R``) on the master
-side of a pty; the driver opens the slave (through the ``link`` symlink when one is given).
-``script`` can replace any answer with arbitrary bytes (junk, partial lines, silence);
-``vanish()`` closes the pty and removes the link (the port disappears, as ``/dev/rfcomm0``
-does when Bluetooth drops), ``reappear()`` opens a new pty under the same link. With ``baud``
-the answers are delayed by the time the command and its reply take on a real 8N1 line.
+side of a pty, with the simulator's framer and command parser (:class:`khepera3.framing.
+RobotSide`: a command they reject gets ``$``); the driver opens the slave (through the
+``link`` symlink when one is given). ``script`` can replace any answer with arbitrary bytes
+(junk, partial lines, silence); ``vanish()`` closes the pty and removes the link (the port
+disappears, as ``/dev/rfcomm0`` does when Bluetooth drops), ``reappear()`` opens a new pty
+under the same link. With ``baud`` the answers are delayed by the time the command and its
+reply take on a real 8N1 line.
 """
 
 from __future__ import annotations
@@ -24,15 +26,15 @@ import tty
 from collections.abc import Callable
 from pathlib import Path
 
-from khepera_driver import protocol
-from khepera_driver.protocol import Command, ProtocolError
+from khepera3.framing import RobotSide
+from khepera3.protocol import Command, format_reply
 
 #: ``script(command_line) -> bytes | None``: the bytes to send instead of the normal answer
 #: (``b""`` for silence), or None for the normal answer.
 Script = Callable[[bytes], bytes | None]
 
 
-class KheperaPeer:
+class KheperaPeer(RobotSide):
     """The robot's side of a pseudo-terminal, answering in a background thread."""
 
     def __init__(
@@ -42,6 +44,7 @@ class KheperaPeer:
         baud: int | None = None,
         latency: float = 0.0,
     ) -> None:
+        super().__init__()
         self.link = link
         self.firmware = firmware
         self.baud = baud
@@ -52,7 +55,6 @@ class KheperaPeer:
         self.wheels = (0, 0)  # the last D command
         self.received: list[bytes] = []  # every command line, without its terminator
         self.script: Script | None = None
-        self.errors: list[str] = []  # commands it could not parse
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._master = -1
@@ -119,22 +121,21 @@ class KheperaPeer:
         """The normal reply to a parsed command."""
         if command.letter == "N":
             self.timestamp += 1
-            return protocol.format_ir_reply(list(self.ir), self.timestamp)
+            return format_reply("n", *self.ir, self.timestamp)
         if command.letter == "O":
-            return protocol.format_ir_reply([50] * 11, self.timestamp, letter="o")
+            return format_reply("o", *[50] * 11, self.timestamp)
         if command.letter == "D":
             self.wheels = (command.args[0], command.args[1])
-            return protocol.format_ack("d")
         if command.letter == "E":
-            left, right = self.speeds if self.speeds is not None else self.wheels
-            return protocol.format_speed_reply(left, right)
+            return format_reply("e", *(self.speeds if self.speeds is not None else self.wheels))
         if command.letter == "B":
-            return protocol.format_firmware_reply(*self.firmware)
+            return format_reply("b", *self.firmware)
         if command.letter == "R":
-            return b"r,0,0\r\n"
-        return protocol.format_ack(command.letter)
+            return format_reply("r", 0, 0)
+        return format_reply(command.letter)  # D, A: acknowledged
 
-    def _respond(self, line: bytes) -> bytes:
+    def handle(self, line: bytes) -> bytes:
+        """Record the line; the script's answer, or the normal one."""
         with self._lock:
             self.received.append(line)
         script = self.script
@@ -142,18 +143,13 @@ class KheperaPeer:
             scripted = script(line)
             if scripted is not None:
                 return scripted
-        try:
-            return self.answer(protocol.parse_command(line))
-        except ProtocolError as error:
-            self.errors.append(f"{line!r}: {error}")
-            return b"$\r\n"
+        return super().handle(line)
 
     def _run(self) -> None:
-        buffer = b""
         while not self._stop.is_set():
             master = self._master
             if master < 0:
-                buffer = b""
+                self.framer.clear()
                 time.sleep(0.005)
                 continue
             try:
@@ -164,16 +160,7 @@ class KheperaPeer:
             except OSError:  # closed by vanish(), or nobody holds the slave side
                 time.sleep(0.005)
                 continue
-            buffer += data
-            while True:
-                ends = [i for i in (buffer.find(b"\r"), buffer.find(b"\n")) if i >= 0]
-                if not ends:
-                    break
-                end = min(ends)
-                line, buffer = buffer[:end], buffer[end + 1 :]
-                if not line:
-                    continue
-                reply = self._respond(line)
+            for line, reply in self.exchanges(data):
                 delay = self.latency
                 if self.baud:
                     delay += (len(line) + 1 + len(reply)) * 10 / self.baud

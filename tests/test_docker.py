@@ -14,7 +14,7 @@ from catkin_pkg.package import parse_package
 
 REPO = Path(__file__).resolve().parents[1]
 DOCKER = REPO / "docker"
-PACKAGES = ["gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
+PACKAGES = ["khepera3", "gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
 BASE = "ros:jazzy-ros-base"
 
 # rosdep key -> the apt package (Ubuntu 24.04, ROS 2 Jazzy) that provides it; None: in the
@@ -35,6 +35,8 @@ APT_OF_KEY: dict[str, str | None] = {
     "geometry_msgs": "ros-jazzy-geometry-msgs",
     "diagnostic_msgs": "ros-jazzy-diagnostic-msgs",
     "gpfrl_core": "workspace",
+    "gpfrl_ros": "workspace",
+    "khepera3": "workspace",
     "khepera_driver": "workspace",
     "gpfrl_sim": "workspace",
     "gpfrl_bringup": "workspace",

@@ -13,7 +13,7 @@ from catkin_pkg.package import parse_package
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "ros_ws" / "src"
 INSTALL = REPO / "ros_ws" / "install"
-PACKAGES = ["gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
+PACKAGES = ["khepera3", "gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
 # package.xml keys that are Python modules under other names; launch and launch_ros come
 # with a ROS 2 install only (they are not on PyPI).
 MODULE_OF_KEY = {"python3-numpy": "numpy", "python3-yaml": "yaml", "python3-serial": "serial"}

@@ -7,7 +7,8 @@
   <maintainer email="maintainers@users.noreply.gpfrlon.example">GPFRL maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>khepera3</exec_depend>
+  <exec_depend>gpfrl_ros</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>

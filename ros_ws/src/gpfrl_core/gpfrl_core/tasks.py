@@ -26,6 +26,7 @@ from gpfrl_core.config import (
     shipped_config,
 )
 from gpfrl_core.performance import iae_limits, index_failed
+from khepera3.robot import RING_HEADINGS_DEG
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
@@ -39,7 +40,7 @@ class KheperaTaskConfig:
 
     #: Headings (degrees, counter-clockwise from forward) of the ring sensors, in the order of
     #: the driver's ``ir/proximity`` array (the first 9 of the robot's 11 readings).
-    headings_deg: tuple[float, ...] = (129.2, 76.7, 42.8, 13.3, -13.3, -42.8, -76.7, -129.2, 180.0)
+    headings_deg: tuple[float, ...] = RING_HEADINGS_DEG
     #: Directions (degrees) of the regions, in the order of the learner's inputs.
     regions_deg: tuple[float, ...] = (0.0, 180.0, 90.0, -90.0)  # front, back, left, right
     #: angle_weighted: eq. 6.3, weights (90 - angle to the region's direction) over the sensors

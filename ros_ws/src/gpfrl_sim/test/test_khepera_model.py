@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from gpfrl_sim.khepera.protocol_server import ERROR, ProtocolServer, parse_command
+from gpfrl_sim.khepera.protocol_server import ERROR_REPLY, ProtocolServer
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS, KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import (
     WorldError,
@@ -16,7 +16,7 @@ from gpfrl_sim.khepera.world import (
     shipped_worlds,
     world_from_dict,
 )
-from khepera_driver.robot import IR_POSES, IR_RESPONSE, ir_noise_sd, ir_reading
+from khepera3.robot import IR_POSES, IR_RESPONSE, ir_noise_sd, ir_reading
 
 RADIUS = COLLISION_RADIUS
 assert 0.065 <= RADIUS < 0.068
@@ -232,21 +232,26 @@ def test_braitenberg_turns_away_and_stops() -> None:
 # --- protocol ------------------------------------------------------------------------------
 
 
-def test_parse_commands_with_type_prefixes() -> None:
-    assert parse_command(b"D,l20000,l20000") == ("D", [20000.0, 20000.0])
-    assert parse_command(b"D,-300,d300") == ("D", [-300.0, 300.0])
-    assert parse_command(b"D,f1.5,f-2") == ("D", [1.5, -2.0])
-    assert parse_command(b"N") == ("N", [])
+def test_the_server_runs_the_shared_robot_side_parser() -> None:
+    """The rules (and the property tests) of khepera3.protocol.parse_command are the
+    simulator's: type prefixes, floats rounded, ranges; anything else gets ``$``."""
+    sim = KheperaSim(load_world("empty"), KheperaSimParams(noise=False))
+    server = ProtocolServer(sim)
+    assert server.feed(b"D,l20000,d-300\n") == [b"d\r\n"]
+    assert sim.wheel_speeds() == (20000, -300)
+    assert server.feed(b"D,f1.5,f-2\nE\n") == [b"d\r\n", b"e,2,-2\r\n"]
 
 
 @pytest.mark.parametrize(
     "line",
     [b"X", b"n", b"NN", b"D,1", b"D,1,2,3", b"D,a,b", b"D,d40000,0", b"D,fnan,0", b"D,,",
-     b"A,3", b"A", b"N,1", b"B,0", b"\xff", b""],
+     b"D,48001,0", b"A,3", b"A", b"N,1", b"B,0", b"\xff", b""],
 )  # fmt: skip
 def test_unknown_or_malformed_commands_get_the_error_reply(line: bytes) -> None:
-    server = ProtocolServer(KheperaSim(load_world("empty")))
-    assert server.handle(line) == ERROR == b"$\r\n"
+    sim = KheperaSim(load_world("empty"))
+    server = ProtocolServer(sim)
+    assert server.handle(line) == ERROR_REPLY == b"$\r\n"
+    assert server.errors == 1 and sim.wheel_speeds() == (0, 0)
 
 
 def test_replies_and_line_framing() -> None:
@@ -266,4 +271,4 @@ def test_replies_and_line_framing() -> None:
     assert left == -right > 0
     assert server.feed(b"A,0\nA,2\nE\n") == [b"a\r\n", b"a\r\n", b"e,0,0\r\n"]
     assert server.feed(b"O\n")[0].startswith(b"o,")
-    assert server.feed(b"Q" * 300) == [ERROR]  # no terminator for too long
+    assert server.feed(b"Q" * 300) == [ERROR_REPLY]  # no terminator for too long

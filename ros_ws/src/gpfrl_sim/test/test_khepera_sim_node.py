@@ -14,7 +14,7 @@ import yaml
 
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS, KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import load_world
-from khepera_driver.robot import IR_POSES, ir_reading
+from khepera3.robot import IR_POSES, ir_reading
 from tests.rosfixtures import INSTALL, wait_for, wait_for_publisher
 
 EXE = INSTALL / "gpfrl_sim" / "lib" / "gpfrl_sim" / "khepera_sim"

@@ -81,13 +81,13 @@ class RobotSide(ABC):
     """The robot's end of the link: command bytes in, reply bytes out, one reply per line.
 
     A line :func:`~khepera3.protocol.parse_command` rejects, and an overlong partial line, get
-    :data:`~khepera3.protocol.ERROR_REPLY`. ``commands`` counts the lines handled, ``errors``
+    :data:`~khepera3.protocol.ERROR_REPLY`. ``handled`` counts the lines handled, ``errors``
     the error replies. Subclasses implement :meth:`answer`.
     """
 
     def __init__(self, max_line: int = MAX_LINE) -> None:
         self.framer = LineFramer(max_line)
-        self.commands = 0
+        self.handled = 0
         self.errors = 0
 
     @abstractmethod
@@ -96,7 +96,7 @@ class RobotSide(ABC):
 
     def handle(self, line: bytes) -> bytes:
         """One command line (no terminator) -> its reply, terminator included."""
-        self.commands += 1
+        self.handled += 1
         try:
             command = parse_command(line)
         except CommandError:

@@ -4,8 +4,10 @@ It opens any pyserial port or URL (``/dev/rfcomm0``, ``/dev/ttyUSB0``, ``socket:
 a pseudo-terminal) at 115200 8N1, sends one command at a time and waits for its reply at most
 ``timeout`` seconds. Before each attempt it discards whatever the robot sent unasked (late
 replies, junk); a malformed reply or a timeout is retried ``retries`` times, then raised. Every
-method raises :class:`LinkTimeout`, :class:`LinkDown` or a :class:`~protocol.ProtocolError`
-and nothing else. :class:`LinkStats` counts round-trip times and errors.
+method raises :class:`LinkTimeout`, :class:`LinkDown` or a
+:class:`~khepera3.protocol.ReplyError` and nothing else. Lines are cut by the project's one
+framer (:class:`khepera3.framing.LineFramer`). :class:`LinkStats` counts round-trip times and
+errors.
 """
 
 from __future__ import annotations
@@ -14,22 +16,22 @@ import contextlib
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, Final, TypeVar
+from typing import Any, TypeVar
 
 import serial
 
-from khepera_driver import protocol
-from khepera_driver.protocol import (
+from khepera3 import protocol
+from khepera3.framing import LINE_ENDINGS, LineFramer
+from khepera3.protocol import (
     Ack,
     Firmware,
     IrReply,
-    ProtocolError,
     Reply,
+    ReplyError,
     WheelPositions,
     WheelSpeeds,
 )
 
-MAX_LINE: Final = 256  # bytes: a longer line without terminator is junk, dropped
 R = TypeVar("R", bound=Reply)
 
 
@@ -98,7 +100,7 @@ class KheperaClient:
         self.retries = retries
         self.stats = stats if stats is not None else LinkStats()
         self._serial: Any = None
-        self._buffer = bytearray()
+        self._framer = LineFramer()
 
     # --- the port ------------------------------------------------------------------------
 
@@ -124,7 +126,7 @@ class KheperaClient:
         except (serial.SerialException, OSError, ValueError) as error:
             self._serial = None
             raise LinkDown(f"cannot open {self.port}: {error}") from error
-        self._buffer.clear()
+        self._framer.clear()
 
     def close(self) -> None:
         """Close the port (never raises)."""
@@ -153,43 +155,35 @@ class KheperaClient:
         if waiting:
             self.stats.junk_bytes += waiting
         port.reset_input_buffer()
-        if self._buffer.strip(protocol.LINE_ENDINGS):
-            self.stats.junk_bytes += len(self._buffer)
-        self._buffer.clear()
+        held = self._framer.clear()
+        if held.strip(LINE_ENDINGS):
+            self.stats.junk_bytes += len(held)
 
     def _read_line(self, deadline: float) -> bytes:
         """The next non-empty line (without its terminator) before ``deadline``."""
         port = self._serial
         while True:
-            # Split off a complete line if the buffer holds one (CR, LF or CR LF end it).
-            ends = [i for i in (self._buffer.find(b"\r"), self._buffer.find(b"\n")) if i >= 0]
-            if ends:
-                end = min(ends)
-                line = bytes(self._buffer[:end])
-                del self._buffer[: end + 1]
-                if line:
-                    return line
-                continue
-            if len(self._buffer) > MAX_LINE:
-                self.stats.junk_bytes += len(self._buffer)
-                self._buffer.clear()
+            line = self._framer.next_line()
+            if line is not None:
+                return line
             remaining = deadline - time.monotonic()
             if remaining <= 0:
+                partial = self._framer.pending
                 raise LinkTimeout(
                     f"{self.port}: no reply within {self.timeout:g} s"
-                    + (f" (partial line {bytes(self._buffer[:40])!r})" if self._buffer else "")
+                    + (f" (partial line {partial[:40]!r})" if partial else "")
                 )
             if port.timeout is None or port.timeout > remaining:
                 port.timeout = remaining
-            chunk = port.read(max(1, port.in_waiting))
-            self._buffer += chunk
+            # An overlong partial line is dropped by the framer: junk.
+            self.stats.junk_bytes += self._framer.push(port.read(max(1, port.in_waiting)))
 
     def request(self, command: bytes, expect: str) -> Reply:
         """Send ``command`` and return its parsed reply (letter ``expect``), retrying a
         timeout or a malformed reply ``retries`` times after flushing the input."""
         if self._serial is None:
             raise LinkDown(f"{self.port} is not open")
-        error: LinkTimeout | ProtocolError | None = None
+        error: LinkTimeout | ReplyError | None = None
         for attempt in range(self.retries + 1):
             if attempt:
                 self.stats.retries += 1
@@ -206,7 +200,7 @@ class KheperaClient:
                 self.stats.timeouts += 1
                 error = timeout
                 continue
-            except ProtocolError as bad:
+            except ReplyError as bad:
                 self.stats.protocol_errors += 1
                 error = bad
                 continue
@@ -261,6 +255,6 @@ class KheperaClient:
             return False
         try:
             self.set_speeds(0, 0)
-        except (LinkError, ProtocolError):
+        except (LinkError, ReplyError):
             return False
         return True

@@ -14,8 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from khepera3.protocol import Firmware, IrReply, ReplyError, WheelSpeeds, WrongFieldCount
 from khepera_driver.client import KheperaClient, LinkDown, LinkTimeout
-from khepera_driver.protocol import Firmware, IrReply, ProtocolError, WheelSpeeds, WrongFieldCount
 from tests.khepera_peer import KheperaPeer
 
 IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
@@ -114,7 +114,7 @@ def test_any_answer_gives_a_reply_or_a_link_or_protocol_error(
 ) -> None:
     client.timeout = 0.02  # most answers are no complete line: keep the timeouts short
     peer.script = lambda line: answer
-    with contextlib.suppress(LinkTimeout, ProtocolError):
+    with contextlib.suppress(LinkTimeout, ReplyError):
         client.read_ir()
     peer.script = None
     client.timeout = 0.5

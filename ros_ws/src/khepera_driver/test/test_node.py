@@ -17,8 +17,9 @@ from typing import Any
 
 import pytest
 
-from khepera_driver import protocol, robot
-from khepera_driver.node import ParameterError, validate
+from gpfrl_ros import ParameterError, specs, validate
+from khepera3 import protocol, robot
+from khepera_driver.node import DriverSettings
 from tests.khepera_peer import KheperaPeer
 from tests.rosfixtures import wait_for, wait_for_publisher, wait_for_subscriber
 
@@ -55,7 +56,7 @@ def start_driver(node_factory: Any, peer: KheperaPeer) -> Iterator[Callable[...,
 
     yield start
     for node in started:
-        node.shutdown()
+        node.close()
 
 
 class Listener:
@@ -215,7 +216,7 @@ def test_cmd_vel_clamping_and_refused_commands(start_driver, peer, commander) ->
     command_until(commander, wheel_cmd(1.0, -1.0), lambda: peer.wheels == (43744, -43744), "clamp")
     for bad in ([math.nan, 0.1], [0.1, math.inf], [0.1]):
         commander.wheel_cmd.publish(Float64MultiArray(data=bad))
-    wait_for(lambda: node.counts["rejected_commands"] == 3, what="three refused commands")
+    wait_for(lambda: node.cycle.counts["rejected_commands"] == 3, what="three refused commands")
     time.sleep(0.1)  # a few cycles: the refused commands must not have reached the robot
     assert peer.wheels == (43744, -43744)
 
@@ -229,7 +230,7 @@ def test_watchdog_stops_the_wheels(start_driver, peer, commander) -> None:
     wait_for(lambda: peer.wheels == (0, 0), timeout=2.0, what="the watchdog's stop")
     elapsed = time.monotonic() - sent
     assert 0.25 < elapsed < 1.0, elapsed
-    assert node.counts["watchdog_stops"] == 1
+    assert node.cycle.counts["watchdog_stops"] == 1
 
 
 def test_lockstep_answers_each_reading_with_its_own_command(
@@ -268,9 +269,9 @@ def test_lockstep_answers_each_reading_with_its_own_command(
     lines = lines[: 2 * (len(lines) // 2)]
     assert lines[0::2] == [b"N"] * (len(lines) // 2), lines  # N and D alternate
     sent = [protocol.parse_command(c).args for c in lines[1::2]]
-    units = [protocol.speed_to_units(0.001 * k, 218720.0) for k in range(1, len(sent) + 1)]
+    units = [robot.speed_to_units(0.001 * k, 218720.0) for k in range(1, len(sent) + 1)]
     assert sent == [(u, -u) for u in units], sent
-    assert node.counts["lockstep_timeouts"] == 0
+    assert node.cycle.counts["lockstep_timeouts"] == 0
 
 
 def test_lockstep_stops_the_wheels_when_no_answer_comes(start_driver, peer, commander) -> None:
@@ -278,7 +279,7 @@ def test_lockstep_stops_the_wheels_when_no_answer_comes(start_driver, peer, comm
     wait_for_subscriber(commander, "wheel_cmd")  # a controller exists, but never answers
     wait_for(lambda: len(peer.commands("N")) >= 3, timeout=5.0, what="three readings")
     assert set(peer.commands("D")) == {b"D,0,0"}
-    assert node.counts["lockstep_timeouts"] >= 2
+    assert node.cycle.counts["lockstep_timeouts"] >= 2
     n, d = len(peer.commands("N")), len(peer.commands("D"))
     assert n - 1 <= d <= n  # one stop per unanswered reading, the newest may still wait
 
@@ -308,7 +309,7 @@ def test_junk_partial_lines_and_silence_are_survived(start_driver, peer, listene
     good = ([v / 4000 for v in [min(x, 4000) for x in IR]], [0.05] * 11)
     for msg in listener.proximity:
         assert any(list(msg.data) == pytest.approx(g, rel=1e-6) for g in good)
-    assert node.client.is_open and node.counts["connects"] == 1
+    assert node.client.is_open and node.cycle.counts["connects"] == 1
 
     # Silence for many cycles: the port is closed and reopened (backoff), then it resumes.
     peer.script = lambda line: b""
@@ -316,7 +317,7 @@ def test_junk_partial_lines_and_silence_are_survived(start_driver, peer, listene
     peer.script = None
     peer.ir = [300] * 11
     listener.wait_proximity([300] * 11)
-    assert node.counts["connects"] == 2 and len(peer.commands("B")) >= 2
+    assert node.cycle.counts["connects"] == 2 and len(peer.commands("B")) >= 2
 
 
 def test_reconnects_when_the_port_comes_back(start_driver, peer, listener) -> None:
@@ -330,7 +331,7 @@ def test_reconnects_when_the_port_comes_back(start_driver, peer, listener) -> No
     peer.ir = [1234] * 11
     peer.reappear()  # ... and comes back under the same name, a different pty behind it
     listener.wait_proximity([1234] * 11)
-    assert node.counts["connects"] == 2
+    assert node.cycle.counts["connects"] == 2
     wait_for(lambda: listener.diagnostics[-1]["connected"] == "true", what="diagnostics: connected")
 
 
@@ -374,9 +375,9 @@ def test_the_executable_survives_a_missing_port(ros_workspace, ros_process, tmp_
 @pytest.mark.parametrize(
     ("arg", "message"),
     [
-        ("rate_hz:=-1.0", "parameter 'rate_hz' must be finite and > 0"),
-        ("baud:=fast", "parameter 'baud'"),
-        ("speed_factor:=-2", "parameter 'speed_factor' must be finite and >= 0"),
+        ("rate_hz:=-1.0", "khepera_driver: parameter 'rate_hz': must be > 0, got -1.0"),
+        ("baud:=fast", "parameter 'baud': must be an integer, got 'fast'"),
+        ("speed_factor:=-2", "parameter 'speed_factor': must be >= 0, got -2"),
     ],
 )
 def test_bad_parameters_exit_naming_the_parameter(ros_workspace, ros_process, arg, message) -> None:
@@ -387,28 +388,30 @@ def test_bad_parameters_exit_naming_the_parameter(ros_workspace, ros_process, ar
 
 
 def test_validate_names_each_bad_parameter() -> None:
-    from khepera_driver.node import PARAMETERS
-
-    good = {name: default for name, (default, _) in PARAMETERS.items()}
-    settings = validate({**good, "rate_hz": 20})  # an integer for a float is fine
-    assert settings.rate_hz == 20.0 and settings.port == "/dev/rfcomm0"
-    for name, value in [("port", ""), ("baud", 0), ("retries", -1), ("command_timeout", 0.0),
-                        ("max_wheel_speed", math.nan), ("ir_full_scale", True),
-                        ("wheel_base", -0.1), ("reconnect_max_interval", "2")]:  # fmt: skip
-        with pytest.raises(ParameterError, match=f"parameter '{name}'"):
-            validate({**good, name: value})
+    settings = validate(DriverSettings, {"rate_hz": 20})  # an integer for a float is fine
+    assert settings == DriverSettings(rate_hz=20.0) and settings.port == "/dev/rfcomm0"
+    assert validate(DriverSettings, {"ir_frame_prefix": ""}).ir_frame_prefix == ""  # no prefix
+    for name, value, rule in [
+        ("port", "", "must not be empty"), ("baud", 0, "must be >= 1"),
+        ("baud", 9600.0, "must be an integer"), ("retries", -1, "must be >= 0"),
+        ("command_timeout", 0.0, "must be > 0"), ("max_wheel_speed", math.nan, "must be finite"),
+        ("ir_full_scale", True, "must be a number"), ("wheel_base", -0.1, "must be > 0"),
+        ("reconnect_max_interval", "2", "must be a number"), ("lockstep", 1, "true or false"),
+        ("speed_factor", -1.0, "must be >= 0"), ("rate_hz", 0, "must be > 0"),
+    ]:  # fmt: skip
+        with pytest.raises(ParameterError, match=f"parameter '{name}': {rule}"):
+            validate(DriverSettings, {name: value})
 
 
 def test_the_yaml_file_documents_every_parameter_with_its_default() -> None:
     import yaml
 
-    from khepera_driver.node import PARAMETERS
-
     path = Path(__file__).resolve().parents[1] / "config" / "khepera_driver.yaml"
     text = path.read_text()
     values = yaml.safe_load(text)["/**"]["ros__parameters"]
-    assert values == {name: default for name, (default, _) in PARAMETERS.items()}
+    table = specs(DriverSettings)
+    assert values == {name: default for name, (default, _) in table.items()}
     lines = text.splitlines()
-    for name in PARAMETERS:  # each is preceded by a comment
+    for name in table:  # each is preceded by a comment
         (index,) = [i for i, line in enumerate(lines) if line.strip().startswith(f"{name}:")]
         assert lines[index - 1].strip().startswith("#"), name

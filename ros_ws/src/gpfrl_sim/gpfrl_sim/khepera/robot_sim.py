@@ -2,12 +2,12 @@
 the on-board Braitenberg mode. No ROS and no I/O: a small class with ``reset`` and ``step``.
 
 The robot's facts (sensor poses, the IR response table and its noise, wheel geometry, speed
-units) come from :mod:`khepera_driver.robot`, shared with the driver.
+units) come from :mod:`khepera3.robot` (``docs/khepera3.md``), shared with the driver.
 
 Model:
 
 * Wheel speeds are firmware units (``D``), limited to +-``SPEED_MAX_UNITS``; m/s = units /
-  :func:`~khepera_driver.robot.speed_factor_for_firmware` (144.01 units per mm/s before
+  :func:`~khepera3.robot.speed_factor_for_firmware` (144.01 units per mm/s before
   firmware 3.0). The body moves on the exact arc of the two wheel speeds.
 * Collisions: the body is a disc of radius ``COLLISION_RADIUS`` (``BODY_DIAMETER`` / 2, or the
   ring of sensors where it sticks out: 67.4 mm); a move that would bring it closer to a
@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from gpfrl_core._jit import kernel
 from gpfrl_sim.khepera.world import World, clearance, floor_reading, ray_distance
-from khepera_driver.robot import (
+from khepera3.robot import (
     BODY_DIAMETER,
     ENCODER_COUNTS_PER_TURN,
     GROUND,

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from numpy.typing import NDArray
 
 from gpfrl_core._jit import kernel
@@ -276,28 +277,29 @@ def world_from_dict(data: Any, name: str = "world", source: str = "<dict>") -> W
     return world
 
 
+def _worlds_folder() -> Path:
+    """The install space's ``share/gpfrl_sim/worlds``, found through the ament index."""
+    try:
+        return Path(get_package_share_directory("gpfrl_sim")) / "worlds"
+    except PackageNotFoundError:
+        raise WorldError("gpfrl_sim is not in the ament index: is the workspace sourced?") from None
+
+
 def shipped_world(name: str) -> Path:
-    """The path of a world shipped with the package (``worlds/<name>.yaml``), in the source
-    tree or in the install space's ``share/gpfrl_sim/worlds``."""
-    here = Path(__file__).resolve().parent  # .../gpfrl_sim/khepera
-    candidates = [
-        here.parents[1] / "worlds" / f"{name}.yaml",  # source tree
-        here.parents[4] / "share" / "gpfrl_sim" / "worlds" / f"{name}.yaml",  # colcon install
-    ]
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    looked = ", ".join(str(c) for c in candidates)
-    raise WorldError(f"no shipped world {name!r} (looked in {looked})")
+    """The path of a world shipped with the package (``share/gpfrl_sim/worlds/<name>.yaml``)."""
+    path = _worlds_folder() / f"{name}.yaml"
+    if not path.is_file():
+        raise WorldError(f"no shipped world {name!r} (looked in {path.parent})")
+    return path
 
 
 def shipped_worlds() -> list[str]:
     """Names of the shipped worlds."""
-    here = Path(__file__).resolve().parent
-    for folder in (here.parents[1] / "worlds", here.parents[4] / "share" / "gpfrl_sim" / "worlds"):
-        if folder.is_dir():
-            return sorted(p.stem for p in folder.glob("*.yaml"))
-    return []
+    try:
+        folder = _worlds_folder()
+    except WorldError:
+        return []
+    return sorted(p.stem for p in folder.glob("*.yaml"))
 
 
 def load_world(spec: str | Path) -> World:

@@ -1,5 +1,6 @@
-"""The protocol layer: commands as the robot reads them, replies parsed or rejected with the
-specific error, and (hypothesis) no other exception for any bytes."""
+"""The protocol, both sides: commands encoded and parsed as the robot (and the simulator) reads
+them, replies parsed or rejected with the specific error, and (hypothesis) no other exception
+for any bytes."""
 
 from __future__ import annotations
 
@@ -7,13 +8,16 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from khepera_driver import protocol, robot
-from khepera_driver.protocol import (
+from khepera3 import protocol, robot
+from khepera3.protocol import (
+    COMMANDS,
     Ack,
+    Command,
+    CommandError,
     Firmware,
     IrReply,
     NonNumericField,
-    ProtocolError,
+    ReplyError,
     ValueOutOfRange,
     WheelPositions,
     WheelSpeeds,
@@ -22,6 +26,17 @@ from khepera_driver.protocol import (
 )
 
 IR_LINE = b"n,3983,10,0,420,1093,4095,7,800,12,301,302,123456"
+
+
+def test_the_table_holds_the_seven_commands_and_their_arities() -> None:
+    assert {letter: spec.arity for letter, spec in COMMANDS.items()} == {
+        "N": 0, "O": 0, "D": 2, "E": 0, "B": 0, "A": 1, "R": 0,
+    }  # fmt: skip
+    assert len(COMMANDS["N"].reply) == robot.N_IR + 1
+    assert not issubclass(CommandError, ReplyError) and not issubclass(ReplyError, CommandError)
+
+
+# --- host side -----------------------------------------------------------------------------------
 
 
 def test_commands_are_encoded_as_the_firmware_reads_them() -> None:
@@ -35,14 +50,18 @@ def test_commands_are_encoded_as_the_firmware_reads_them() -> None:
 
 
 def test_commands_out_of_range_are_refused() -> None:
-    with pytest.raises(ValueOutOfRange, match="left speed 48001"):
+    with pytest.raises(CommandError, match="D argument 1 = 48001"):
         protocol.encode_set_speed(48001, 0)
-    with pytest.raises(ValueOutOfRange, match="right speed -48001"):
+    with pytest.raises(CommandError, match="D argument 2 = -48001"):
         protocol.encode_set_speed(0, -48001)
     with pytest.raises(TypeError):
         protocol.encode_set_speed(1.5, 0)  # type: ignore[arg-type]
-    with pytest.raises(ValueOutOfRange):
+    with pytest.raises(CommandError):
         protocol.encode_braitenberg(3)
+    with pytest.raises(CommandError, match="takes 0"):
+        protocol.encode("N", 1)
+    with pytest.raises(CommandError, match="unknown"):
+        protocol.encode("Q")
 
 
 @pytest.mark.parametrize("ending", [b"", b"\n", b"\r", b"\r\n"])
@@ -88,7 +107,7 @@ def test_every_reply_type() -> None:
     ],
 )
 def test_malformed_replies_raise_their_specific_error(
-    line: bytes, expect: str | None, error: type[ProtocolError], match: str
+    line: bytes, expect: str | None, error: type[ReplyError], match: str
 ) -> None:
     with pytest.raises(error, match=match) as raised:
         protocol.parse_reply(line, expect)
@@ -112,10 +131,10 @@ _near_lines = st.builds(
 )
 @example(line=b"\xff" * 3, expect="n")
 @example(line=b"n" + b",4095" * 11 + b",1", expect=None)
-def test_any_bytes_give_a_reply_or_a_protocol_error(line: bytes, expect: str | None) -> None:
+def test_any_bytes_give_a_reply_or_a_reply_error(line: bytes, expect: str | None) -> None:
     try:
         reply = protocol.parse_reply(line, expect)
-    except ProtocolError as error:
+    except ReplyError as error:
         assert error.line == line
         return
     assert isinstance(reply, IrReply | WheelSpeeds | WheelPositions | Firmware | Ack)
@@ -126,50 +145,85 @@ def test_any_bytes_give_a_reply_or_a_protocol_error(line: bytes, expect: str | N
         }[expect]  # fmt: skip
 
 
-@given(line=st.one_of(st.binary(max_size=200), _near_lines.map(bytes.upper)))
-def test_any_bytes_give_a_command_or_a_protocol_error(line: bytes) -> None:
-    try:
-        command = protocol.parse_command(line)
-    except ProtocolError:
-        return
-    assert command.letter in "NOEDBAR"
-
-
 @given(
     values=st.lists(st.integers(0, robot.IR_MAX_READING), min_size=11, max_size=11),
     stamp=st.integers(0, protocol.TIMESTAMP_LIMIT),
 )
 def test_formatted_ir_replies_parse_back(values: list[int], stamp: int) -> None:
-    assert protocol.parse_reply(protocol.format_ir_reply(values, stamp), "n") == IrReply(
+    assert protocol.parse_reply(protocol.format_reply("n", *values, stamp), "n") == IrReply(
         tuple(values), stamp
     )
 
 
+def test_replies_are_formatted_with_cr_lf_and_the_tables_field_count() -> None:
+    assert protocol.format_reply("E", 20000, -20000) == b"e,20000,-20000\r\n"
+    assert protocol.format_reply("d") == b"d\r\n"
+    assert protocol.format_reply("b", 2, 7) == b"b,2,7\r\n"
+    with pytest.raises(ValueError, match="has 2 fields"):
+        protocol.format_reply("e", 1)
+    with pytest.raises(ValueError, match="unknown"):
+        protocol.format_reply("q")
+
+
+# --- robot side (what the simulator and the stand-in run) ----------------------------------------
+
+
+def test_robot_side_takes_type_prefixes_signs_and_floats() -> None:
+    parse = protocol.parse_command
+    assert parse(b"D,l20000,l-20000\r") == Command("D", (20000, -20000))
+    assert parse(b"D,-300,d300") == Command("D", (-300, 300))
+    assert parse(b"D,+300, 5 ") == Command("D", (300, 5))
+    assert parse(b"D,f1.4,f-2") == Command("D", (1, -2))  # floats rounded to the nearest
+    assert parse(b"D,f2.5,f1e3") == Command("D", (2, 1000))  # half to even, exponents
+    assert parse(b"A,1") == Command("A", (1,))
+    assert parse(b"N") == Command("N", ())
+
+
+@pytest.mark.parametrize(
+    "line",
+    [b"X", b"n", b"NN", b"D,1", b"D,1,2,3", b"D,a,b", b"D,d40000,0", b"D,fnan,0", b"D,finf,0",
+     b"D,f,0", b"D,,", b"D,48001,0", b"D,l-48001,0", b"D,f48000.6,0", b"D,1.5,0", b"D,0x10,0",
+     b"A,3", b"A,-1", b"A", b"N,1", b"B,0", b"\xff", b"", b"D,1" + b"0" * 30 + b",0"],
+)  # fmt: skip
+def test_unknown_or_malformed_commands_are_refused(line: bytes) -> None:
+    with pytest.raises(CommandError) as raised:
+        protocol.parse_command(line)
+    assert raised.value.line == line
+
+
+@given(line=st.one_of(st.binary(max_size=200), _near_lines.map(bytes.upper)))
+@example(line=b"D,f" + b"9" * 400 + b",0")
+def test_any_bytes_give_a_command_or_a_command_error(line: bytes) -> None:
+    try:
+        command = protocol.parse_command(line)
+    except CommandError:
+        return
+    spec = COMMANDS[command.letter]
+    assert len(command.args) == spec.arity
+    for value, (low, high) in zip(command.args, spec.args, strict=True):
+        assert isinstance(value, int) and low <= value <= high
+
+
 @given(left=st.integers(-48000, 48000), right=st.integers(-48000, 48000))
 def test_speed_commands_parse_back_on_the_robot_side(left: int, right: int) -> None:
-    command = protocol.parse_command(protocol.encode_set_speed(left, right))
-    assert (command.letter, command.args) == ("D", (left, right))
+    assert protocol.parse_command(protocol.encode_set_speed(left, right)) == Command(
+        "D", (left, right)
+    )
 
 
-def test_robot_side_takes_type_prefixes() -> None:
-    assert protocol.parse_command(b"D,l20000,l-20000\r").args == (20000, -20000)
-    assert protocol.parse_command(b"A,1").args == (1,)
-    with pytest.raises(WrongFieldCount):
-        protocol.parse_command(b"D,1")
-    with pytest.raises(ValueOutOfRange):
-        protocol.parse_command(b"D,48001,0")
+# --- speed units ---------------------------------------------------------------------------------
 
 
 def test_speed_factor_from_the_firmware_or_the_parameter() -> None:
-    assert protocol.units_per_m_s(Firmware(2, 7)) == pytest.approx(144010.0)
-    assert protocol.units_per_m_s(Firmware(3, 0)) == pytest.approx(218720.0)
-    assert protocol.units_per_m_s(Firmware(3, 0), override_per_mm_s=100.0) == 100000.0
-    assert protocol.units_per_m_s(None, override_per_mm_s=144.01) == pytest.approx(144010.0)
+    assert robot.units_per_m_s(2) == pytest.approx(144010.0)
+    assert robot.units_per_m_s(3) == pytest.approx(218720.0)
+    assert robot.units_per_m_s(3, override_per_mm_s=100.0) == 100000.0
+    assert robot.units_per_m_s(None, override_per_mm_s=144.01) == pytest.approx(144010.0)
     with pytest.raises(ValueError, match="no firmware version"):
-        protocol.units_per_m_s(None)
+        robot.units_per_m_s(None)
     # The manual's figure: 20000 units are about 138.9 mm/s on the old firmware.
-    assert protocol.units_to_speed(20000, 144010.0) == pytest.approx(0.13888, abs=1e-5)
-    assert protocol.speed_to_units(0.1, 218720.0) == 21872
-    assert protocol.speed_to_units(-0.05, 218720.0) == -10936
-    assert protocol.speed_to_units(0.0834, 144010.0) == 12010  # 12010.43, rounded
-    assert protocol.speed_to_units(10.0, 218720.0) == protocol.SPEED_COMMAND_LIMIT
+    assert robot.units_to_speed(20000, 144010.0) == pytest.approx(0.13888, abs=1e-5)
+    assert robot.speed_to_units(0.1, 218720.0) == 21872
+    assert robot.speed_to_units(-0.05, 218720.0) == -10936
+    assert robot.speed_to_units(0.0834, 144010.0) == 12010  # 12010.43, rounded
+    assert robot.speed_to_units(10.0, 218720.0) == robot.SPEED_MAX_UNITS

@@ -1,0 +1,328 @@
+"""The driver's cycle without ROS: request scheduling, watchdog, lock-step, reconnection.
+
+:class:`DriverCycle` owns one :class:`Link` (in the node a :class:`~khepera_driver.client.
+KheperaClient`) and a clock (``time.monotonic`` in the node); both can be replaced by fakes,
+so the rules below are tested without a port or ROS. The node calls :meth:`~DriverCycle.step`
+at ``rate_hz``, hands it the wheel commands (:meth:`~DriverCycle.accept`), and publishes
+what it reports through :class:`CycleEvents`.
+
+One step, with the link open: read the IR readings (``N``) and the wheel speeds (``E``),
+report the speeds (m/s) then the readings, then send the wheel command (``D``). The command is
+the latest accepted one (each wheel clamped to ``max_wheel_speed``), or a stop when it is older
+than ``command_timeout`` (the watchdog). Three steps in a row without any reply close the link;
+a closed link is reopened after a back-off that starts at :data:`FIRST_BACKOFF` and doubles up
+to ``reconnect_max_interval`` (back to the start after a successful connection).
+
+Lock-step (``lockstep``): no step before the controller exists; after the readings no ``D``,
+the step waits for the command answering them: :meth:`~DriverCycle.accept` sends it at once
+and the next step reads again. An answer later than ``command_timeout`` is given up on: the
+wheels get a stop (counted in ``lockstep_timeouts``) and the cycle goes on. :meth:`close`
+sends ``D,0,0`` and closes the link.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Protocol
+
+from khepera3.protocol import Firmware, IrReply, ReplyError, WheelSpeeds
+from khepera3.robot import speed_to_units, units_per_m_s, units_to_speed
+from khepera_driver.client import LinkDown, LinkError, LinkTimeout
+
+#: Cycles in a row without any reply before the link is closed and reopened.
+SILENT_CYCLES_BEFORE_RECONNECT = 3
+FIRST_BACKOFF = 0.1  # s before the first reconnection attempt; doubles up to the maximum
+RATE_WINDOW = 2.0  # s over which the loop rate is measured
+WARNING_EVERY = 1.0  # s: a repeated warning (same kind) is logged at most this often
+WAITING_EVERY = 5.0  # s: the same for "lockstep: waiting for a controller"
+
+
+class Link(Protocol):
+    """What the cycle needs of the serial link (:class:`~khepera_driver.client.KheperaClient`).
+
+    The requests raise :class:`~khepera_driver.client.LinkTimeout`, a
+    :class:`~khepera3.protocol.ReplyError` or :class:`~khepera_driver.client.LinkDown`.
+    """
+
+    @property
+    def is_open(self) -> bool: ...
+    def open(self) -> None: ...
+    def close(self) -> None: ...
+    def firmware(self) -> Firmware: ...
+    def read_ir(self) -> IrReply: ...
+    def read_speeds(self) -> WheelSpeeds: ...
+    def set_speeds(self, left: int, right: int) -> None: ...
+    def stop(self) -> bool: ...
+
+
+class CycleSettings(Protocol):
+    """The parameters the cycle uses (the node's settings have them all)."""
+
+    @property
+    def port(self) -> str: ...
+    @property
+    def command_timeout(self) -> float: ...
+    @property
+    def max_wheel_speed(self) -> float: ...
+    @property
+    def speed_factor(self) -> float: ...
+    @property
+    def reconnect_max_interval(self) -> float: ...
+    @property
+    def lockstep(self) -> bool: ...
+
+
+class CycleEvents(Protocol):
+    """What the cycle reports (the node publishes and logs it)."""
+
+    def publish_speeds(self, left: float, right: float) -> None:
+        """The wheel speeds the robot reports, m/s."""
+
+    def publish_ir(self, ir: IrReply) -> None:
+        """The raw IR readings."""
+
+    def controller_present(self) -> bool:
+        """Lock-step: whether a controller (a wheel command publisher) exists."""
+
+    def log_info(self, message: str) -> None: ...
+    def log_warning(self, message: str) -> None: ...
+
+
+class DriverCycle:
+    """One Khepera III link's cycle. Thread-safe: one user of the link at a time."""
+
+    def __init__(
+        self,
+        link: Link,
+        settings: CycleSettings,
+        events: CycleEvents,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.link = link
+        self.settings = settings
+        self.events = events
+        self.clock = clock
+        self.firmware: Firmware | None = None
+        self.units_per_m_s = 0.0  # firmware speed units per m/s, known once connected
+        self.command = (0.0, 0.0)  # m/s, the latest accepted command
+        self.backoff = FIRST_BACKOFF  # s, the wait after the next link failure
+        self.last_error = ""
+        self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0,
+                       "lockstep_timeouts": 0}  # fmt: skip
+        self._command_time = -math.inf  # clock() when the command arrived
+        self._stopped_by_watchdog = True
+        self._next_connect = -math.inf
+        self._silent_cycles = 0
+        self._cycle_times: deque[float] = deque()
+        # lock-step: clock() when the reading now awaiting its command was reported
+        self._awaiting_since: float | None = None
+        self._controller_seen = False
+        self._warned: dict[str, float] = {}
+        self._io = threading.Lock()  # one user of the link at a time (step, accept, close)
+        self._closed = False
+
+    # --- logging ---------------------------------------------------------------------------------
+
+    def _warn(
+        self, kind: str, message: str, every: float = WARNING_EVERY, info: bool = False
+    ) -> None:
+        """Log ``message`` (a warning, or ``info``) unless one of the same ``kind`` was logged
+        within ``every`` s."""
+        now = self.clock()
+        if now - self._warned.get(kind, -math.inf) >= every:
+            self._warned[kind] = now
+            (self.events.log_info if info else self.events.log_warning)(message)
+
+    # --- commands --------------------------------------------------------------------------------
+
+    def reject(self, source: str, why: str) -> None:
+        """Count and report a wheel command that cannot be used."""
+        self.counts["rejected_commands"] += 1
+        self._warn(f"reject {source}", f"{source}: {why}")
+
+    def accept(self, left: float, right: float, source: str) -> None:
+        """A wheel command (m/s) from ``source``: clamped, it is the one to send from now on;
+        in lock-step it answers the reading awaiting one and is sent at once."""
+        if not (math.isfinite(left) and math.isfinite(right)):
+            self.reject(source, f"refused non-finite wheel command [{left}, {right}]")
+            return
+        limit = self.settings.max_wheel_speed
+        self.command = (max(-limit, min(limit, left)), max(-limit, min(limit, right)))
+        self._command_time = self.clock()
+        if self._awaiting_since is not None:
+            with self._io:
+                if not self._closed and self.link.is_open:
+                    self._awaiting_since = None
+                    self._send_command_or_close()
+
+    def wheel_command_units(self) -> tuple[int, int]:
+        """The command to send now (firmware units): the latest one, or a stop when it is
+        older than ``command_timeout``."""
+        timeout = self.settings.command_timeout
+        if self.clock() - self._command_time > timeout:
+            if not self._stopped_by_watchdog:
+                self._stopped_by_watchdog = True
+                self.counts["watchdog_stops"] += 1
+                self.events.log_info(f"no wheel command for {timeout:g} s: stopping")
+            return (0, 0)
+        self._stopped_by_watchdog = False
+        left, right = self.command
+        f = self.units_per_m_s
+        return speed_to_units(left, f), speed_to_units(right, f)
+
+    # --- the link --------------------------------------------------------------------------------
+
+    def _connect(self) -> None:
+        s = self.settings
+        try:
+            self.link.open()
+            try:
+                self.firmware = self.link.firmware()
+            except (LinkTimeout, ReplyError):
+                if s.speed_factor <= 0:
+                    raise
+                self.firmware = None  # the factor is set: the version is not needed
+            version = self.firmware.version if self.firmware else None
+            self.units_per_m_s = units_per_m_s(version, s.speed_factor)
+        except (LinkError, ReplyError) as error:
+            self.link.close()
+            self._link_failed(f"connecting: {error}")
+            return
+        self.backoff = FIRST_BACKOFF
+        self._silent_cycles = 0
+        self.counts["connects"] += 1
+        fw = f"{self.firmware.version}.{self.firmware.revision}" if self.firmware else "?"
+        self.events.log_info(
+            f"connected to {s.port}: firmware {fw}, "
+            f"{self.units_per_m_s / 1000:g} speed units per mm/s"
+        )
+
+    def _link_failed(self, why: str) -> None:
+        """Close the link and schedule the next attempt, the wait doubling each time."""
+        was_open = self.link.is_open
+        self.link.close()
+        if was_open or why != self.last_error:
+            self.events.log_warning(f"link to {self.settings.port} lost ({why}); retrying")
+        self.last_error = why
+        self._next_connect = self.clock() + self.backoff
+        self.backoff = min(self.backoff * 2, self.settings.reconnect_max_interval)
+
+    # --- the cycle -------------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """One cycle (the node's timer calls it at ``rate_hz``)."""
+        with self._io:
+            if not self._closed:
+                self._step_locked()
+
+    def _lockstep_waits(self) -> bool:
+        """Lock-step: whether the cycle must wait, for a controller to exist (so that the first
+        readings are not answered by the watchdog) or for the answer to the last reading. An
+        answer later than ``command_timeout`` is given up on: the wheels get a stop."""
+        timeout = self.settings.command_timeout
+        if not self._controller_seen:
+            self._controller_seen = self.events.controller_present()
+            if not self._controller_seen:
+                self._warn("waiting", "lockstep: waiting for a publisher on wheel_cmd or "
+                           "cmd_vel", WAITING_EVERY, info=True)  # fmt: skip
+                return True
+        if self._awaiting_since is None:
+            return False
+        if self.clock() - self._awaiting_since <= timeout:
+            return True  # the controller has not answered yet
+        self._awaiting_since = None
+        self.counts["lockstep_timeouts"] += 1
+        self._warn("lockstep", f"lockstep: no command within {timeout:g} s of a reading: "
+                   "sending a stop")  # fmt: skip
+        self._command_time = -math.inf  # the watchdog's stop
+        return not self._send_command_or_close()
+
+    def _send_command(self) -> bool:
+        """``D`` with the command to send now; whether the robot acknowledged it (raises
+        :class:`LinkDown`)."""
+        try:
+            self.link.set_speeds(*self.wheel_command_units())
+        except (LinkTimeout, ReplyError) as error:
+            self.last_error = str(error)
+            self._warn("D", f"D: {error}")
+            return False
+        return True
+
+    def _send_command_or_close(self) -> bool:
+        """:meth:`_send_command` outside a cycle; a link found down is closed (False then)."""
+        try:
+            self._send_command()
+        except LinkDown as error:
+            self._link_failed(str(error))
+            return False
+        return True
+
+    def _step_locked(self) -> None:
+        s = self.settings
+        if not self.link.is_open:
+            self._awaiting_since = None
+            if self.clock() >= self._next_connect:
+                self._connect()
+            return
+        if s.lockstep and self._lockstep_waits():
+            return
+        replies = 0
+        try:
+            try:
+                # Both requests before reporting, the speeds first: a controller that reads
+                # both topics has the speeds of the motion made by the time the reading comes.
+                ir = self.link.read_ir()
+                replies += 1
+                speeds = self.link.read_speeds()
+                replies += 1
+                f = self.units_per_m_s
+                self.events.publish_speeds(
+                    units_to_speed(speeds.left, f), units_to_speed(speeds.right, f)
+                )
+            except (LinkTimeout, ReplyError) as error:
+                self.last_error = str(error)
+                self._warn("request", f"{error}")
+            if replies:
+                self.events.publish_ir(ir)
+            if s.lockstep and replies:
+                self._awaiting_since = self.clock()  # D goes with the answer
+            elif self._send_command():
+                replies += 1
+        except LinkDown as error:
+            self._link_failed(str(error))
+            return
+        if replies == 0:
+            self._silent_cycles += 1
+            if self._silent_cycles >= SILENT_CYCLES_BEFORE_RECONNECT:
+                self._link_failed(f"no reply in {self._silent_cycles} cycles")
+            return
+        self._silent_cycles = 0
+        self.counts["cycles"] += 1
+        now = self.clock()
+        self._cycle_times.append(now)
+        while self._cycle_times and now - self._cycle_times[0] > RATE_WINDOW:
+            self._cycle_times.popleft()
+
+    def loop_rate(self) -> float:
+        """Completed cycles per second over the last :data:`RATE_WINDOW` seconds."""
+        times = self._cycle_times
+        if len(times) < 2 or self.clock() - times[-1] > RATE_WINDOW:
+            return 0.0
+        return (len(times) - 1) / (times[-1] - times[0])
+
+    # --- the end ---------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Stop the wheels (``D,0,0``), then close the link; no step runs after this."""
+        with self._io:
+            self._closed = True
+            if self.link.is_open:
+                if self.link.stop():
+                    self.events.log_info("wheels stopped; closing the port")
+                else:
+                    self.events.log_warning("could not confirm the stop before closing the port")
+            self.link.close()

@@ -1,0 +1,284 @@
+"""The driver's cycle without ROS or a port: a fake link and a fake clock.
+
+What a user relies on: the watchdog stops the wheels ``command_timeout`` after the last
+command; a lost link is retried after 0.1, 0.2, 0.4, ... s up to ``reconnect_max_interval``;
+in lock-step each reading waits for its answer (and gets a stop when none comes); the wheels
+get ``D,0,0`` before the link closes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import pytest
+
+from khepera3.protocol import Firmware, IrReply, WheelSpeeds, WrongFieldCount
+from khepera_driver.client import LinkDown, LinkTimeout
+from khepera_driver.cycle import FIRST_BACKOFF, SILENT_CYCLES_BEFORE_RECONNECT, DriverCycle
+
+IR = IrReply(tuple(range(100, 111)), 7)
+V3 = 218720.0  # firmware 3 units per m/s
+
+
+class Clock:
+    """A clock the test moves by hand."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def advance(self, dt: float) -> None:
+        self.now += dt
+
+
+class FakeLink:
+    """The link: every request is recorded as the command line it stands for."""
+
+    def __init__(self, clock: Clock) -> None:
+        self.clock = clock
+        self.is_open = False
+        self.present = True  # False: open() fails (the port is gone)
+        self.silent = False  # True: every request times out
+        self.broken = False  # True: every request finds the link down
+        self.firmware_reply = Firmware(3, 0)
+        self.sent: list[str] = []
+        self.opened_at: list[float] = []
+
+    def open(self) -> None:
+        self.opened_at.append(self.clock())
+        if not self.present:
+            raise LinkDown("no such port")
+        self.is_open = True
+
+    def close(self) -> None:
+        self.is_open = False
+
+    def _request(self, line: str) -> None:
+        assert self.is_open
+        self.sent.append(line)
+        if self.broken:
+            raise LinkDown("EIO")
+        if self.silent:
+            raise LinkTimeout("no reply")
+
+    def firmware(self) -> Firmware:
+        self._request("B")
+        return self.firmware_reply
+
+    def read_ir(self) -> IrReply:
+        self._request("N")
+        return IR
+
+    def read_speeds(self) -> WheelSpeeds:
+        self._request("E")
+        return WheelSpeeds(21872, -10936)
+
+    def set_speeds(self, left: int, right: int) -> None:
+        self._request(f"D,{left},{right}")
+
+    def stop(self) -> bool:
+        try:
+            self.set_speeds(0, 0)
+        except (LinkDown, LinkTimeout):
+            return False
+        return True
+
+
+@dataclass
+class Events:
+    """What the node would publish and log."""
+
+    controller: bool = True
+    speeds: list[tuple[float, float]] = field(default_factory=list)
+    readings: list[IrReply] = field(default_factory=list)
+    infos: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def publish_speeds(self, left: float, right: float) -> None:
+        self.speeds.append((left, right))
+
+    def publish_ir(self, ir: IrReply) -> None:
+        self.readings.append(ir)
+
+    def controller_present(self) -> bool:
+        return self.controller
+
+    def log_info(self, message: str) -> None:
+        self.infos.append(message)
+
+    def log_warning(self, message: str) -> None:
+        self.warnings.append(message)
+
+
+@dataclass(frozen=True)
+class Settings:
+    port: str = "/dev/fake"
+    command_timeout: float = 0.5
+    max_wheel_speed: float = 0.2
+    speed_factor: float = 0.0
+    reconnect_max_interval: float = 2.0
+    lockstep: bool = False
+
+
+def make(**settings: object) -> tuple[DriverCycle, FakeLink, Events, Clock]:
+    clock = Clock()
+    link, events = FakeLink(clock), Events()
+    cycle = DriverCycle(link, Settings(**settings), events, clock)  # type: ignore[arg-type]
+    cycle.step()  # connects
+    assert link.is_open and link.sent == ["B"]
+    link.sent.clear()
+    return cycle, link, events, clock
+
+
+def test_a_cycle_reads_reports_then_sends_the_command() -> None:
+    cycle, link, events, clock = make()
+    cycle.step()
+    assert link.sent == ["N", "E", "D,0,0"]  # no command yet: a stop
+    assert events.speeds == [pytest.approx((0.1, -0.05))] and events.readings == [IR]
+    cycle.accept(0.05, 1.0, "test")  # the right wheel clamped to max_wheel_speed
+    clock.advance(0.05)
+    cycle.step()
+    assert link.sent[-1] == f"D,{round(0.05 * V3)},{round(0.2 * V3)}"
+    assert cycle.counts["cycles"] == 2
+
+
+def test_the_watchdog_stops_the_wheels_after_command_timeout() -> None:
+    cycle, link, events, clock = make(command_timeout=0.3)
+    cycle.accept(0.1, 0.1, "test")
+    sent = []
+    for _ in range(10):  # 0 .. 0.45 s after the command
+        cycle.step()
+        sent.append(link.sent[-1])
+        clock.advance(0.05)
+    moving = f"D,{round(0.1 * V3)},{round(0.1 * V3)}"
+    assert sent == [moving] * 7 + ["D,0,0"] * 3  # up to 0.3 s the command, then a stop
+    assert cycle.counts["watchdog_stops"] == 1
+    assert events.infos[-1] == "no wheel command for 0.3 s: stopping"
+    cycle.accept(0.1, 0.1, "test")  # a new command: the wheels move again
+    cycle.step()
+    assert link.sent[-1] == moving
+
+
+def test_refused_commands_do_not_reach_the_robot_nor_refresh_the_watchdog() -> None:
+    cycle, link, events, clock = make(command_timeout=0.3)
+    cycle.accept(0.1, 0.1, "test")
+    clock.advance(0.2)
+    cycle.accept(float("nan"), 0.1, "wheel_cmd")
+    cycle.reject("wheel_cmd", "needs [left, right], got 1 values")
+    assert cycle.counts["rejected_commands"] == 2
+    assert events.warnings == [
+        "wheel_cmd: refused non-finite wheel command [nan, 0.1]"
+    ]  # throttled
+    clock.advance(0.15)  # 0.35 s after the last good command
+    cycle.step()
+    assert link.sent[-1] == "D,0,0"
+
+
+def test_reconnection_waits_double_each_time_up_to_the_maximum() -> None:
+    cycle, link, events, clock = make(reconnect_max_interval=1.0)
+    link.present = False
+    link.broken = True
+    link.opened_at.clear()
+    start = clock()
+    cycle.step()  # the request finds the link down: closed, first retry after 0.1 s
+    assert not link.is_open and "lost (EIO)" in events.warnings[-1]
+    for _ in range(500):  # 5 s in steps of 10 ms
+        clock.advance(0.01)
+        cycle.step()
+    gaps = [b - a for a, b in zip([start, *link.opened_at], link.opened_at, strict=False)]
+    assert gaps == pytest.approx([0.1, 0.2, 0.4, 0.8, 1.0, 1.0, 1.0], abs=0.011)
+    # Back: the next failure starts again at the first back-off.
+    link.present, link.broken = True, False
+    for _ in range(110):
+        clock.advance(0.01)
+        cycle.step()
+    assert link.is_open and cycle.counts["connects"] == 2 and cycle.backoff == FIRST_BACKOFF
+
+
+def test_a_silent_link_is_closed_after_three_cycles() -> None:
+    cycle, link, _, _ = make()
+    link.silent = True
+    for _ in range(SILENT_CYCLES_BEFORE_RECONNECT - 1):
+        cycle.step()
+    assert link.is_open
+    cycle.step()
+    assert not link.is_open and "no reply in 3 cycles" in cycle.last_error
+
+
+def test_a_link_without_firmware_reply_needs_the_speed_factor() -> None:
+    clock = Clock()
+    link, events = FakeLink(clock), Events()
+    link.firmware = lambda: (_ for _ in ()).throw(WrongFieldCount("b,1"))  # type: ignore[method-assign]
+    cycle = DriverCycle(link, Settings(), events, clock)  # type: ignore[arg-type]
+    cycle.step()
+    assert not link.is_open and "connecting" in cycle.last_error
+    cycle = DriverCycle(link, Settings(speed_factor=100.0), events, clock)  # type: ignore[arg-type]
+    cycle.step()
+    assert link.is_open and cycle.units_per_m_s == 100000.0 and cycle.firmware is None
+
+
+def test_lockstep_waits_for_a_controller_then_for_each_answer() -> None:
+    cycle, link, events, clock = make(lockstep=True, command_timeout=0.5)
+    events.controller = False
+    cycle.step()
+    assert link.sent == [] and "waiting for a publisher" in events.infos[-1]
+    events.controller = True
+    cycle.step()
+    assert link.sent == ["N", "E"]  # the reading, no D: it waits for the answer
+    for _ in range(5):
+        clock.advance(0.05)
+        cycle.step()
+    assert link.sent == ["N", "E"]  # no new reading while the answer is due
+    cycle.accept(0.01, -0.01, "wheel_cmd")  # the answer: sent at once
+    assert link.sent[-1] == f"D,{round(0.01 * V3)},{round(-0.01 * V3)}"
+    cycle.step()
+    assert link.sent[-2:] == ["N", "E"]
+    assert cycle.counts["lockstep_timeouts"] == 0
+
+
+def test_lockstep_sends_a_stop_when_no_answer_comes_within_command_timeout() -> None:
+    cycle, link, events, clock = make(lockstep=True, command_timeout=0.3)
+    cycle.accept(0.1, 0.1, "wheel_cmd")  # an old command, not an answer
+    cycle.step()
+    assert link.sent == ["N", "E"]
+    clock.advance(0.3)
+    cycle.step()
+    assert link.sent == ["N", "E"]  # at the timeout: still waiting
+    clock.advance(0.01)
+    cycle.step()  # past it: a stop, then the next reading in the same cycle
+    assert link.sent == ["N", "E", "D,0,0", "N", "E"]
+    assert cycle.counts["lockstep_timeouts"] == 1
+    assert "no command within 0.3 s" in events.warnings[-1]
+
+
+def test_close_stops_the_wheels_then_closes_the_link() -> None:
+    cycle, link, events, _ = make()
+    cycle.accept(0.1, 0.1, "test")
+    cycle.step()
+    cycle.close()
+    assert link.sent[-1] == "D,0,0" and not link.is_open
+    assert events.infos[-1] == "wheels stopped; closing the port"
+    cycle.step()  # nothing after close
+    cycle.accept(0.1, 0.1, "test")
+    assert link.sent[-1] == "D,0,0" and not link.is_open and link.opened_at == [1000.0]
+
+
+def test_close_says_when_the_stop_was_not_confirmed() -> None:
+    cycle, link, events, _ = make()
+    link.silent = True
+    cycle.close()
+    assert events.warnings[-1] == "could not confirm the stop before closing the port"
+    assert not link.is_open
+
+
+def test_loop_rate_over_the_last_two_seconds() -> None:
+    cycle, _, _, clock = make()
+    assert cycle.loop_rate() == 0.0
+    for _ in range(50):
+        cycle.step()
+        clock.advance(0.05)
+    assert cycle.loop_rate() == pytest.approx(20.0)
+    clock.advance(2.5)
+    assert cycle.loop_rate() == 0.0  # stalled
