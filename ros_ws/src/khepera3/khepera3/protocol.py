@@ -1,6 +1,6 @@
 """The Khepera III serial protocol, both sides, as pure functions (bytes in, values out; no I/O).
 
-The rules are written down in ``docs/khepera3.md`` ("The serial protocol"); in short:
+The rules are written down in ``docs/khepera3.md`` ("Lines", "The commands"); in short:
 
 * :data:`COMMANDS` is the one table of the commands: letter, the range of each argument (so
   its arity) and the range of each field of its reply.
