@@ -135,19 +135,21 @@ class IrReply:
 
 
 @dataclass(frozen=True, slots=True)
-class WheelSpeeds:
+class _Wheels:
+    left: int
+    right: int
+
+
+class WheelSpeeds(_Wheels):
     """``e`` reply: wheel speeds in firmware units."""
 
-    left: int
-    right: int
+    __slots__ = ()
 
 
-@dataclass(frozen=True, slots=True)
-class WheelPositions:
+class WheelPositions(_Wheels):
     """``r`` reply: wheel positions in encoder pulses."""
 
-    left: int
-    right: int
+    __slots__ = ()
 
 
 @dataclass(frozen=True, slots=True)
