@@ -396,8 +396,8 @@ def test_validate_names_each_bad_parameter() -> None:
         ("baud", 9600.0, "must be an integer"), ("retries", -1, "must be >= 0"),
         ("command_timeout", 0.0, "must be > 0"), ("max_wheel_speed", math.nan, "must be finite"),
         ("ir_full_scale", True, "must be a number"), ("wheel_base", -0.1, "must be > 0"),
-        ("reconnect_max_interval", "2", "must be a number"), ("lockstep", 1, "must be true or false"),
-        ("speed_factor", -1.0, "must be >= 0"), ("rate_hz", 0, "must be > 0"),
+        ("reconnect_max_interval", "2", "must be a number"), ("speed_factor", -1.0, "must be >= 0"),
+        ("lockstep", 1, "must be true or false"), ("rate_hz", 0, "must be > 0"),
     ]:  # fmt: skip
         with pytest.raises(ParameterError, match=f"parameter '{name}': {rule}"):
             validate(DriverSettings, {name: value})
