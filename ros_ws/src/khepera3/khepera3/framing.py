@@ -58,12 +58,16 @@ class LineFramer:
                 return line
 
     def feed(self, data: bytes) -> list[bytes]:
-        """:meth:`push` ``data``, then every complete line, in order."""
+        """:meth:`push` ``data``, then every complete line, in order (as :meth:`next_line`
+        would give them one by one)."""
         self.push(data)
-        lines = []
-        while (line := self.next_line()) is not None:
-            lines.append(line)
-        return lines
+        buffer = self._buffer
+        end = max(buffer.rfind(b"\r"), buffer.rfind(b"\n"))
+        if end < 0:
+            return []
+        complete = bytes(buffer[:end])
+        del buffer[: end + 1]
+        return [line for line in complete.replace(b"\r", b"\n").split(b"\n") if line]
 
     @property
     def pending(self) -> bytes:

@@ -195,6 +195,8 @@ def _fields(line: bytes) -> list[str]:
 
 
 def _check_line(line: object) -> bytes:
+    if type(line) is bytes:
+        return line
     if not isinstance(line, bytes | bytearray | memoryview):
         raise TypeError(f"a protocol line is bytes, got {type(line).__name__}")
     return bytes(line)
@@ -344,11 +346,12 @@ def parse_command(line: bytes) -> Command:
         raise CommandError(f"unknown command {letter[:20]!r}", line)
     if len(args) != spec.arity:
         raise CommandError(f"{letter} takes {spec.arity} argument(s), got {len(args)}", line)
-    values = tuple(
-        _argument(a, i + 1, bounds, line)
-        for i, (a, bounds) in enumerate(zip(args, spec.args, strict=True))
+    if not args:
+        return Command(letter, ())
+    bounds = spec.args
+    return Command(
+        letter, tuple([_argument(a, i + 1, bounds[i], line) for i, a in enumerate(args)])
     )
-    return Command(letter, values)
 
 
 def format_reply(letter: str, *fields: int) -> bytes:
