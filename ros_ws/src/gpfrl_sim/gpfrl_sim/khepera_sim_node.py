@@ -38,6 +38,7 @@ from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import WorldError, load_world
 
+POSE_DEPTH = 1000  # sim/pose messages kept for a slow subscriber (10 s at 100 Hz)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 
@@ -158,7 +159,9 @@ class KheperaSimNode(Node):
         self.fault_rng = np.random.default_rng([seed, 1])
         self.replies = 0
 
-        self.pose_pub = self.create_publisher(PoseStamped, "sim/pose", 10)
+        # A deep history: a monitor that sums the path between poses (the demo) must get every
+        # one, even when it falls behind on a loaded machine (reliable, keep last POSE_DEPTH).
+        self.pose_pub = self.create_publisher(PoseStamped, "sim/pose", POSE_DEPTH)
         self.collisions_pub = self.create_publisher(UInt32, "sim/collisions", LATCHED)
         self.port_pub = self.create_publisher(String, "sim/port", LATCHED)
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
