@@ -8,9 +8,11 @@ parameter of the node that uses it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Final, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 #: Names of the 11 IR sensors in the order of the ``N`` (and ``O``) reply.
 IR_NAMES: Final[tuple[str, ...]] = (
@@ -74,6 +76,13 @@ def ir_reading(distance: float) -> float:
 def ir_noise_sd(distance: float) -> float:
     """Noise sd (reading units) at ``distance``: fraction x mean reading (the response table)."""
     return float(np.interp(distance, IR_RESPONSE[:, 0], IR_RESPONSE[:, 2])) * ir_reading(distance)
+
+
+def ir_proximity(readings: Sequence[int], full_scale: float) -> NDArray[np.float32]:
+    """Raw IR readings normalised to [0, 1] (``full_scale`` reads 1), as the driver's
+    ``ir/proximity`` message carries them: float32."""
+    raw = np.asarray(readings, dtype=np.float64)
+    return np.clip(raw / full_scale, 0.0, 1.0).astype(np.float32)
 
 
 def ir_distance(reading: float) -> float:

@@ -150,7 +150,7 @@ class KheperaDriver(Node):
         scale = self.settings.ir_full_scale
         proximity = Float32MultiArray()
         proximity.layout.dim = self._proximity_layout
-        proximity.data = [min(1.0, max(0.0, v / scale)) for v in ir.values]
+        proximity.data = robot.ir_proximity(ir.values, scale).tolist()
         self.proximity_pub.publish(proximity)
         for publisher, msg, raw in zip(self.range_pubs, self._ranges, ir.values, strict=True):
             msg.header.stamp = stamp

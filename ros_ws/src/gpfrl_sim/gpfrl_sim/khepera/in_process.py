@@ -1,0 +1,225 @@
+"""The Khepera graph of ``make demo`` in one process, without ROS: the same run for the same seed.
+
+The graph (``gpfrl_bringup.khepera_demo``) is ``khepera_sim`` (``step_on_request``: each ``N``
+advances one ``control_period`` in steps of ``sim_step``, then senses) behind a pseudo-terminal,
+``khepera_driver`` in lock-step on it, and ``gpfrl_node`` learning the ``khepera_avoidance``
+task. :class:`KheperaInProcess` runs the same code in the same order, with direct calls where
+the graph has a serial line and DDS:
+
+* the robot's end: the simulator node's :class:`~gpfrl_sim.khepera.robot_sim.KheperaSim` and
+  :class:`~gpfrl_sim.khepera.protocol_server.ProtocolServer`, built from the same parameters,
+  answering the encoded command lines;
+* the driver: its own cycle (:class:`khepera_driver.cycle.DriverCycle`: ``B`` at connect, then
+  per cycle ``N``, ``E``, the wheel speeds in m/s, the readings, and ``D`` with the answer in
+  whole firmware units) over :class:`ServerLink`, with the node's IR normalisation
+  (:func:`khepera3.robot.ir_proximity`, float32 as ``ir/proximity`` carries it);
+* the learning node: its task and :class:`~gpfrl_core.runner.Runner` (the first reading resets
+  the learner), each reading observed with the wheel speeds of the same cycle, as the node's
+  adapter does.
+
+The seeds are the demo's: ``seed`` is the simulator's (sensor noise) and the learner's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gpfrl_core.learner import GPFRL
+from gpfrl_core.runner import Runner
+from gpfrl_core.tasks import KheperaObservation, TaskFile, load_task_file, make_task, task_file_path
+from gpfrl_sim.khepera.protocol_server import ProtocolServer
+from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
+from gpfrl_sim.khepera.world import World, load_world
+from khepera3 import protocol
+from khepera3.framing import LineFramer
+from khepera3.protocol import Firmware, IrReply, Reply, ReplyError, WheelSpeeds
+from khepera3.robot import ir_proximity
+from khepera_driver.client import LinkDown, LinkError, LinkTimeout
+from khepera_driver.cycle import DriverCycle
+
+
+@dataclass(frozen=True)
+class GraphSettings:
+    """What the demo sets on each node, or the node's default where it sets nothing
+    (``tests/test_khepera_in_process.py`` checks them against the nodes' tables)."""
+
+    # khepera_sim
+    sim_step: float = 0.02  # s per integration step
+    control_period: float = 0.05  # s each N advances (the demo's control_period)
+    firmware_version: int = 2
+    firmware_revision: int = 0
+    # khepera_driver
+    port: str = "in-process"  # only named in the driver's log lines
+    ir_full_scale: float = 4000.0
+    max_wheel_speed: float = 0.2  # m/s
+    speed_factor: float = 0.0  # firmware units per mm/s; 0: from the B reply
+    command_timeout: float = 5.0  # s (the demo's)
+    reconnect_max_interval: float = 2.0
+    lockstep: bool = True
+
+
+class ServerLink:
+    """The driver cycle's link (:class:`khepera_driver.cycle.Link`) to a
+    :class:`ProtocolServer` in this process: each request is the command line the serial
+    client writes, answered at once; the reply is cut and parsed as the client does."""
+
+    def __init__(self, server: ProtocolServer) -> None:
+        self.server = server
+        self._open = False
+        self._framer = LineFramer()
+
+    @property
+    def is_open(self) -> bool:
+        return self._open
+
+    def open(self) -> None:
+        self._open = True
+
+    def close(self) -> None:
+        self._open = False
+
+    def request(self, command: bytes, expect: str) -> Reply:
+        """The parsed reply (letter ``expect``) to ``command``; raises :class:`LinkDown`
+        when closed, :class:`LinkTimeout` for no reply, a ``ReplyError`` for a bad one."""
+        if not self._open:
+            raise LinkDown("the in-process link is not open")
+        self._framer.clear()
+        lines = self._framer.feed(b"".join(self.server.feed(command)))
+        if not lines:
+            raise LinkTimeout(f"no reply to {command!r}")
+        return protocol.parse_reply(lines[0], expect)
+
+    def firmware(self) -> Firmware:
+        reply = self.request(protocol.encode_firmware(), "b")
+        assert isinstance(reply, Firmware)
+        return reply
+
+    def read_ir(self) -> IrReply:
+        reply = self.request(protocol.encode_read_ir(), "n")
+        assert isinstance(reply, IrReply)
+        return reply
+
+    def read_speeds(self) -> WheelSpeeds:
+        reply = self.request(protocol.encode_read_speed(), "e")
+        assert isinstance(reply, WheelSpeeds)
+        return reply
+
+    def set_speeds(self, left: int, right: int) -> None:
+        self.request(protocol.encode_set_speed(left, right), "d")
+
+    def stop(self) -> bool:
+        try:
+            self.set_speeds(0, 0)
+        except (LinkError, ReplyError):
+            return False
+        return True
+
+
+@dataclass
+class _Published:
+    """What the driver's cycle reports (:class:`khepera_driver.cycle.CycleEvents`): the last
+    wheel_speed and ir/proximity messages' contents, and the log lines."""
+
+    wheels: NDArray[np.float64] | None = None
+    proximity: NDArray[np.float32] | None = None
+    full_scale: float = 4000.0
+    log: list[str] = field(default_factory=list)
+
+    def publish_speeds(self, left: float, right: float) -> None:
+        self.wheels = np.asarray([left, right], dtype=np.float64)
+
+    def publish_ir(self, ir: IrReply) -> None:
+        self.proximity = ir_proximity(ir.values, self.full_scale)
+
+    def controller_present(self) -> bool:
+        return True  # the learner exists from the start
+
+    def log_info(self, message: str) -> None:
+        self.log.append(message)
+
+    def log_warning(self, message: str) -> None:
+        self.log.append(f"warning: {message}")
+
+
+class Cycle(NamedTuple):
+    """One driver cycle: the simulated time and pose after its ``N`` (what ``sim/pose``
+    carries), the collisions so far, the learner's reward for the reading and the ``D`` sent."""
+
+    time: float
+    pose: tuple[float, float, float]
+    collisions: int
+    reward: NDArray[np.float64]
+    wheel_units: tuple[int, int]
+
+
+class KheperaInProcess:
+    """The demo's graph for one world, task file and seed (see the module docstring).
+
+    >>> loop = KheperaInProcess("arena", seed=0)
+    >>> cycles = loop.run(600)   # 30 simulated s: 600 readings, learning steps and commands
+    """
+
+    def __init__(self, world: str | World = "arena", seed: int = 0,
+                 task_file: TaskFile | None = None,
+                 settings: GraphSettings | None = None) -> None:  # fmt: skip
+        if seed < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        s = self.settings = settings or GraphSettings()
+        # khepera_sim: the robot and its end of the link
+        w = load_world(world) if isinstance(world, str) else world
+        self.sim = KheperaSim(w, KheperaSimParams(firmware_version=s.firmware_version), seed=seed)
+        self.server = ProtocolServer(self.sim, s.firmware_version, s.firmware_revision,
+                                     self._on_request)  # fmt: skip
+        # khepera_driver: its cycle, on a clock of simulated time (the watchdog never fires
+        # between a reading and its answer: they come at the same simulated instant)
+        self.published = _Published(full_scale=s.ir_full_scale)
+        self.driver = DriverCycle(ServerLink(self.server), s, self.published,
+                                  clock=lambda: self.sim.time)  # fmt: skip
+        # gpfrl_node: the task file (the shipped one by default), the learner with the seed
+        tf = task_file or load_task_file(task_file_path("khepera_avoidance"))
+        if tf.task != "khepera_avoidance":
+            raise ValueError(f"the task file is for task {tf.task!r}, not khepera_avoidance")
+        self.learner = GPFRL(tf.learner.replace(seed=seed))
+        self.runner = Runner(make_task(tf), self.learner)
+        self.start_pose = (float(self.sim.pose[0]), float(self.sim.pose[1]),
+                           float(self.sim.pose[2]))  # fmt: skip
+        self.driver.step()  # connect: B
+        if not self.driver.link.is_open:
+            raise RuntimeError(f"the driver did not connect: {self.driver.last_error}")
+
+    def _on_request(self) -> None:
+        """``N`` (the simulator node's step_on_request): advance one control period."""
+        self.sim.advance(self.settings.control_period, self.settings.sim_step)
+
+    def cycle(self) -> Cycle:
+        """One driver cycle and the learning step it carries."""
+        published = self.published
+        published.proximity = None
+        self.driver.step()  # N (advance, sense), E; wheel_speed, then ir/proximity
+        if published.proximity is None:
+            raise RuntimeError(f"the driver published no reading: {published.log[-3:]}")
+        pose = self.sim.pose
+        record = (self.sim.time, (float(pose[0]), float(pose[1]), float(pose[2])),
+                  self.sim.collisions)  # fmt: skip
+        # gpfrl_node: the adapter's observation (float32 readings as float64, the wheel
+        # speeds of the same cycle), the runner's step, the command on wheel_cmd
+        observation = KheperaObservation(np.asarray(published.proximity, dtype=np.float64),
+                                         published.wheels)  # fmt: skip
+        step = self.runner.step(observation)
+        if step.command is None:
+            raise RuntimeError("the learner gave no command")  # the Khepera task never fails
+        self.driver.accept(float(step.command[0]), float(step.command[1]), "wheel_cmd")  # D
+        reward = np.broadcast_to(step.reward, self.learner.P.shape).astype(np.float64)
+        units = (int(self.sim.speeds[0]), int(self.sim.speeds[1]))
+        return Cycle(*record, reward, units)
+
+    def run(self, cycles: int) -> list[Cycle]:
+        """``cycles`` driver cycles: ``cycles`` x ``control_period`` simulated seconds."""
+        return [self.cycle() for _ in range(cycles)]
+
+
+__all__ = ["Cycle", "GraphSettings", "KheperaInProcess", "ServerLink"]
