@@ -1,0 +1,111 @@
+"""The in-process Khepera loop (``gpfrl_sim.khepera.in_process``, what
+``benchmarks/khepera_learning.py`` runs) follows the same path as the ROS graph of ``make demo``
+for the same seed: the same poses at every control period, the same collisions, the same number
+of learning steps and the same learned state."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SECONDS = 30.0  # simulated
+PERIOD = 0.05  # the demo's control period
+SEED = 0
+
+
+@pytest.fixture(scope="module")
+def demo_run(ros_workspace: Path, ros_isolation: object, tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("khepera_demo_short")
+    proc = subprocess.run(
+        [sys.executable, "-m", "gpfrl_bringup.khepera_demo", "--minutes", str(SECONDS / 60.0),
+         "--seed", str(SEED), "--out", str(out)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    logs = "\n".join(f"--- {p.name} ---\n{p.read_text()}" for p in sorted(out.glob("logs/*.log")))
+    assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}\n{logs}"
+    return out
+
+
+def recorded(out: Path) -> tuple[dict[int, tuple[float, float, float]], list[int]]:
+    """The recording's sim/pose by stamp (ns): x, y, yaw; and its sim/collisions values."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from gpfrl_bringup.recorder import message_class
+
+    poses: dict[int, tuple[float, float, float]] = {}
+    collisions: list[int] = []
+    for path in sorted((out / "recording").glob("*.mcap")):
+        with path.open("rb") as f:
+            for schema, channel, message in make_reader(f).iter_messages(
+                topics=["/sim/pose", "/sim/collisions"]
+            ):
+                msg = deserialize_message(message.data, message_class(schema.name))
+                if channel.topic == "/sim/collisions":
+                    collisions.append(int(msg.data))
+                    continue
+                stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                q = msg.pose.orientation
+                poses[stamp] = (msg.pose.position.x, msg.pose.position.y,
+                                2.0 * math.atan2(q.z, q.w))  # fmt: skip
+    return poses, collisions
+
+
+def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
+    from gpfrl_core import GPFRL
+    from gpfrl_core.learner import STATE_FIELDS
+    from gpfrl_sim.khepera.in_process import KheperaInProcess
+
+    poses, collisions = recorded(demo_run)
+    graph = GPFRL.load(demo_run / "policy.npz")  # saved when the graph stopped
+    readings = graph.steps + 1  # the first reading resets the learner: no step
+    assert readings >= SECONDS / PERIOD, readings
+    loop = KheperaInProcess("arena", seed=SEED)
+    cycles = loop.run(readings)
+
+    # every control period's pose (sim/pose after each N), to 1e-9 m and rad
+    stamps = [round(c.time * 1e9) for c in cycles]
+    assert all(s in poses for s in stamps[20:]), "the recording misses poses"  # fmt: skip
+    assert set(poses) <= {0, *stamps}, "the graph advanced other times than the loop"
+    compared = 0
+    for k, (stamp, c) in enumerate(zip(stamps, cycles, strict=True)):
+        if stamp in poses:
+            x, y, yaw = poses[stamp]
+            dyaw = math.remainder(yaw - c.pose[2], math.tau)
+            assert max(abs(x - c.pose[0]), abs(y - c.pose[1]), abs(dyaw)) <= 1e-9, (
+                f"first divergence at cycle {k} (t = {c.time:.2f} s): graph {poses[stamp]}, "
+                f"loop {c.pose}"
+            )
+            compared += 1
+    assert compared >= SECONDS / PERIOD
+    # the same collisions, and the robot did collide (the comparison covers contacts)
+    assert collisions and max(collisions) == cycles[-1].collisions >= 1, collisions
+    assert sorted(set(collisions) - {0}) == sorted({c.collisions for c in cycles} - {0})
+    # the same learning steps and learned state, the random state included
+    assert loop.learner.steps == graph.steps
+    for name in STATE_FIELDS:
+        np.testing.assert_array_equal(getattr(loop.learner.state, name),
+                                      getattr(graph.state, name), err_msg=name)  # fmt: skip
+    assert loop.learner.rng.bit_generator.state == graph.rng.bit_generator.state
+    summary = json.loads((demo_run / "summary.json").read_text())
+    assert summary["sim_seconds"] >= SECONDS
+
+
+def test_the_loop_runs_the_nodes_settings() -> None:
+    """The loop's settings are what the demo gives each node (or the node's default)."""
+    pytest.importorskip("rclpy")
+    from gpfrl_sim.khepera.in_process import GraphSettings
+    from gpfrl_sim.khepera_sim_node import KheperaSimSettings
+    from khepera_driver.node import DriverSettings
+
+    loop, sim, driver = GraphSettings(), KheperaSimSettings(), DriverSettings()
+    for name in ("sim_step", "firmware_version", "firmware_revision"):
+        assert getattr(loop, name) == getattr(sim, name), name
+    for name in ("ir_full_scale", "max_wheel_speed", "speed_factor", "reconnect_max_interval"):
+        assert getattr(loop, name) == getattr(driver, name), name
