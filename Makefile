@@ -62,16 +62,16 @@ demo: $(BUILD_STAMP)
 # Every benchmark with its default seed; each writes results.json and PNGs under runs/bench/.
 bench: $(BUILD_STAMP)
 	source tools/env.sh && \
-	  python benchmarks/core_step.py && \
-	  python benchmarks/cartpole.py --all && \
-	  python benchmarks/ahc_cartpole.py && \
-	  python benchmarks/dc_motor.py && \
-	  python benchmarks/gridworld.py && \
-	  python benchmarks/khepera_sim_speed.py && \
-	  python benchmarks/driver_loop.py && \
-	  python benchmarks/khepera_learning.py && \
-	  tools/isolated python benchmarks/node_latency.py && \
-	  tools/isolated python benchmarks/recorder_throughput.py
+	  python -m benchmarks.core_step && \
+	  python -m benchmarks.cartpole --all && \
+	  python -m benchmarks.ahc_cartpole && \
+	  python -m benchmarks.dc_motor && \
+	  python -m benchmarks.gridworld && \
+	  python -m benchmarks.khepera_sim_speed && \
+	  python -m benchmarks.driver_loop && \
+	  python -m benchmarks.khepera_learning && \
+	  tools/isolated python -m benchmarks.node_latency && \
+	  tools/isolated python -m benchmarks.recorder_throughput
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log .cache .pytest_cache .ruff_cache .hypothesis

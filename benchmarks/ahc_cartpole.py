@@ -9,24 +9,19 @@ ACE: p = v[box], rhat = r + gamma p - p_old (p = 0 on failure), v += beta rhat x
 trace decaying by 0.8. alpha 1000, beta 0.5, gamma 0.95; force +-10 N; every trial starts at
 the state 0; success is 500,000 steps balanced, a run fails after 500 trials.
 
-Run: ``python benchmarks/ahc_cartpole.py [--runs 100] [--seed S] [--out DIR]``.
+Run: ``python -m benchmarks.ahc_cartpole [--runs 100] [--seed S] [--out DIR]``.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import _common
-
+from benchmarks import common
 from gpfrl_core._jit import kernel
 from gpfrl_sim.plants import cartpole
 
@@ -125,7 +120,7 @@ def run_ahc(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _common.parser("ahc_cartpole", __doc__.splitlines()[0])
+    parser = common.parser("ahc_cartpole", __doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--max-trials", type=int, default=500)
     parser.add_argument("--max-steps", type=int, default=500_000)
@@ -133,10 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     params = {"runs": args.runs, "max_trials": args.max_trials, "max_steps": args.max_steps,
               "seed": args.seed, "alpha": ALPHA, "beta": BETA, "gamma": GAMMA,
               "lambda_w": LAMBDA_W, "lambda_v": LAMBDA_V, "out": args.out}  # fmt: skip
-    _common.announce("ahc_cartpole", params)
+    common.announce("ahc_cartpole", params)
     plant = cartpole.CartPoleParams()
     run_ahc(np.random.default_rng(0), plant, 2, 10, np.zeros(3, dtype=np.int64))  # compile
-    progress = _common.Progress("runs", args.runs)
+    progress = common.Progress("runs", args.runs)
     t0 = time.perf_counter()
 
     def one(i: int) -> tuple[bool, int, int]:
@@ -159,8 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         "failed_runs": args.runs - len(ok), "trials": [n for _, n, _ in outcomes],
         "total_steps": int(sum(t for _, _, t in outcomes)), "wall_s": wall,
     }  # fmt: skip
-    path = _common.write_results(args.out, results)
-    plt = _common.pyplot()
+    path = common.write_results(args.out, results)
+    plt = common.pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.2))
     ax.hist(ok, bins=20, color="tab:orange")
     ax.set_xlabel("trials to balance 500,000 steps")

@@ -28,7 +28,7 @@ Variants (``--variant``, or ``--all`` for every variant, the readings and the sw
   6.9 marks GPFRL as using a-priori knowledge): rho_j = tanh(0.1 s_x + 0.2 s_xdot + 1.0
   s_theta + 0.5 s_thetadot), s = -1 for a rule's N function and +1 for its P function.
 
-Run: ``python benchmarks/cartpole.py [--variant NAME] [--runs 100] [--all] [--seed S]``.
+Run: ``python -m benchmarks.cartpole [--variant NAME] [--runs 100] [--all] [--seed S]``.
 """
 
 from __future__ import annotations
@@ -49,11 +49,8 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import _common
-from _cartpole_loop import BALANCED, DIVERGED, run
-
+from benchmarks import common
+from benchmarks.cartpole_loop import BALANCED, DIVERGED, run
 from gpfrl_core import GPFRL, LearnerConfig, load_config
 from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_core.config import shipped_config
@@ -162,7 +159,7 @@ def run_one(variant: Variant, seed: int, max_trials: int, max_steps: int,
 def protocol(variant: Variant, runs: int, seed: int, max_trials: int, max_steps: int,
              label: str, **reading: Any) -> dict[str, Any]:  # fmt: skip
     """``runs`` runs on two threads (the kernels release the GIL); the summary figures."""
-    progress = _common.Progress(label, runs)
+    progress = common.Progress(label, runs)
     results: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=2) as pool:
@@ -199,19 +196,19 @@ def protocol(variant: Variant, runs: int, seed: int, max_trials: int, max_steps:
 def pure_python_ns_per_step(seed: int) -> float:
     """ns per step of the very same loop uncompiled (GPFRL_NO_JIT=1), in a subprocess."""
     code = (
-        "import sys, json; sys.path.insert(0, sys.argv[1]); import cartpole as b; "
+        "import sys, json; sys.path.insert(0, sys.argv[1]); from benchmarks import cartpole as b; "
         "r = b.run_one(b.VARIANTS['improved'], int(sys.argv[2]), 3, 1000); "
         "print(json.dumps(r['kernel_s'] / r['steps'] * 1e9))"
     )
-    here = str(Path(__file__).resolve().parent)
-    out = subprocess.run([sys.executable, "-c", code, here, str(seed)],
+    repo = str(Path(__file__).resolve().parents[1])  # where the benchmarks package is
+    out = subprocess.run([sys.executable, "-c", code, repo, str(seed)],
                          env={**os.environ, "GPFRL_NO_JIT": "1"}, capture_output=True,
                          text=True, check=True)  # fmt: skip
     return float(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
 def plot_distribution(summary: dict[str, Any], name: str, path: Path) -> None:
-    plt = _common.pyplot()
+    plt = common.pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     ok = [t for t, o in zip(summary["trials"], summary["outcomes"], strict=True)
           if o == "balanced"]  # fmt: skip
@@ -231,7 +228,7 @@ def plot_distribution(summary: dict[str, Any], name: str, path: Path) -> None:
 
 
 def plot_table(table: list[list[float]], name: str, path: Path) -> None:
-    plt = _common.pyplot()
+    plt = common.pyplot()
     fig, ax = plt.subplots(figsize=(4.6, 4.0))
     im = ax.imshow(np.array(table), vmin=0.0, vmax=1.0, cmap="coolwarm")
     labels = ["N N", "N P", "P N", "P P"]
@@ -249,7 +246,7 @@ def plot_table(table: list[list[float]], name: str, path: Path) -> None:
 
 
 def plot_sweeps(sweeps: dict[str, Any], path: Path) -> None:
-    plt = _common.pyplot()
+    plt = common.pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(8, 5.5))
     for col, key in enumerate(("alpha", "beta")):
         for name, points in sweeps.items():
@@ -269,7 +266,7 @@ def plot_sweeps(sweeps: dict[str, Any], path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _common.parser("cartpole", __doc__.splitlines()[0])
+    parser = common.parser("cartpole", __doc__.splitlines()[0])
     parser.add_argument("--variant", choices=sorted(VARIANTS), action="append")
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--max-trials", type=int, default=500)
@@ -284,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     params = {"variants": names, "runs": args.runs, "max_trials": args.max_trials,
               "max_steps": args.max_steps, "seed": args.seed, "all": args.all,
               "numba": JIT_ENABLED, "out": args.out}  # fmt: skip
-    _common.announce("cartpole", params)
+    common.announce("cartpole", params)
     make = GPFRL(make_config(VARIANTS["improved"], 0))
     run_one(VARIANTS["improved"], 0, 2, 10)  # compile or load the kernels before timing
     del make
@@ -321,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
         results["sweeps"] = sweeps(args)
         plot_sweeps(results["sweeps"], args.out / "sweeps.png")
     results["wall_s_total"] = time.perf_counter() - t_start
-    path = _common.write_results(args.out, results)
+    path = common.write_results(args.out, results)
     print(f"cartpole: {main_name}: trials mean {results['mean_trials']}, min "
           f"{results['min_trials']}, max {results['max_trials']}, failed {results['failed_runs']}"
           f" of {results['runs']} (dissertation: 3.33, 2, 10, 4 of 100); wrote {path}")  # fmt: skip

@@ -12,7 +12,7 @@ Inputs are a seeded random walk over the membership functions' range; the reward
 the walk leaves the box (then the episode restarts). Writes ``results.json`` and
 ``core_step.png`` under ``--out`` (default ``runs/bench/core_step``).
 
-Run: ``python benchmarks/core_step.py [--seed S] [--steps N] [--out DIR]``.
+Run: ``python -m benchmarks.core_step [--seed S] [--steps N] [--out DIR]``.
 """
 
 from __future__ import annotations
@@ -89,11 +89,11 @@ def time_python_calls(seed: int, steps: int) -> float:
 
 def time_pure_python(seed: int, steps: int) -> float:
     code = (
-        "import sys; sys.path.insert(0, sys.argv[1]); import core_step as b; "
+        "import sys; sys.path.insert(0, sys.argv[1]); from benchmarks import core_step as b; "
         "print(b.time_compiled(int(sys.argv[2]), int(sys.argv[3])))"
     )
     env = {**os.environ, "GPFRL_NO_JIT": "1"}
-    here = str(Path(__file__).resolve().parent)
+    here = str(Path(__file__).resolve().parents[1])  # where the benchmarks package is
     out = subprocess.run(
         [sys.executable, "-c", code, here, str(seed), str(steps)],
         env=env, capture_output=True, text=True, check=True,

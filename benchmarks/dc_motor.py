@@ -4,7 +4,8 @@ A geared DC motor lifts a 0.5 kg load on a 0.5 m lever (``gpfrl_sim.plants.dc_mo
 ratio 40 assumed) under bang-bang +-24 V control by one GPFRL agent with 30 rules
 (``config/dc_motor.yaml``). The task is the learning node's: ``config/tasks/dc_motor.yaml``,
 computed per controller sample by ``gpfrl_core.performance`` (error, error rate, the IAE/ITAE
-failure signal of eq. 6.19-6.25, the voltage); ``_dc_motor_task`` runs it in a compiled loop.
+failure signal of eq. 6.19-6.25, the voltage); ``benchmarks.dc_motor_loop`` runs it in a
+compiled loop.
 
 Definitions (section 6.3.2.5): a *trial* is the time one policy runs from the start state (the
 lever hanging at rest, 90 deg from the reference) until a failure, after which the policy has
@@ -26,7 +27,7 @@ Variants, each over ``--tests`` tests with seeds ``--seed`` + i:
   i.e. U(-0.1, 0.1)), so that tests differ;
 * the improved variant named in ``VARIANTS``.
 
-Run: ``python benchmarks/dc_motor.py [--seed S] [--tests 20] [--out DIR]`` (about a minute).
+Run: ``python -m benchmarks.dc_motor [--seed S] [--tests 20] [--out DIR]`` (about a minute).
 Writes ``results.json``, ``dc_motor_response.png``, ``dc_motor_trials.png`` and
 ``dc_motor_probabilities.png`` under ``--out`` (default ``runs/bench/dc_motor``).
 """
@@ -38,11 +39,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-import _dc_motor_task as task
 import numpy as np
-from _common import Progress, announce, parser, pyplot, write_results
 from numpy.typing import NDArray
 
+from benchmarks import dc_motor_loop as task
+from benchmarks.common import Progress, announce, parser, pyplot, write_results
 from gpfrl_core import GPFRL
 from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_core.config import LearnerConfig

@@ -14,13 +14,12 @@ Then the node itself (``KheperaDriver``, in-process, spun by a single-threaded e
 ``/diagnostics`` reports it. The limit the baud rate sets is the bits of one cycle's bytes
 divided into the baud rate.
 
-Run: ``source tools/env.sh && python benchmarks/driver_loop.py [--seed S] [--seconds 2]``.
+Run: ``source tools/env.sh && python -m benchmarks.driver_loop [--seed S] [--seconds 2]``.
 Writes ``results.json`` and ``driver_loop.png`` under ``--out`` (``runs/bench/driver_loop``).
 """
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import threading
 import time
@@ -28,10 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import Progress, announce, parser, pyplot, write_results
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: tests.*
-
+from benchmarks.common import Progress, announce, parser, pyplot, write_results
 from khepera3.protocol import format_reply, parse_command
 from khepera_driver.client import KheperaClient
 from tests.khepera_peer import KheperaPeer

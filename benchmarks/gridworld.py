@@ -15,7 +15,7 @@ Manhattan distance; on the windy grid the expected steps of the best policy). A 
 the first trial after which every trial is within 5 % (``trials_to_within_10pct``: the
 first trial within 10 %).
 
-Run: ``python benchmarks/gridworld.py [--seed S] [--plays-scale F] [--out DIR]``.
+Run: ``python -m benchmarks.gridworld [--seed S] [--plays-scale F] [--out DIR]``.
 """
 
 from __future__ import annotations
@@ -26,12 +26,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import Progress, announce, parser, pyplot, write_results
-from _gridworld_loop import ORDERS, fuzzy_variant
-from _gridworld_loop import play as gpfrl_play
-from _tabular import METHODS
-from _tabular import play as tabular_play
 
+from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.gridworld_loop import ORDERS, fuzzy_variant
+from benchmarks.gridworld_loop import play as gpfrl_play
+from benchmarks.tabular import METHODS
+from benchmarks.tabular import play as tabular_play
 from gpfrl_core import load_config
 from gpfrl_core.config import shipped_config
 from gpfrl_core.learner import make_params, make_state

@@ -19,7 +19,7 @@ Reported per run: collisions per minute, the step and time of the last collision
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
 per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spinning in place).
 
-Run: ``python benchmarks/khepera_learning.py [--seeds 10] [--minutes 5] [--seed S]
+Run: ``python -m benchmarks.khepera_learning [--seeds 10] [--minutes 5] [--seed S]
 [--variants default stall]``.
 """
 
@@ -28,18 +28,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import _common
-
+from benchmarks import common
 from gpfrl_core import GPFRL
 from gpfrl_core.config import shipped_config
 from gpfrl_core.tasks import TaskFile, load_task_file, make_task
@@ -111,7 +106,7 @@ def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=400)
+    parser = common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=400)
     parser.add_argument("--seeds", type=int, default=10, help="runs per variant and world (10)")
     parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     parser.add_argument("--worlds", nargs="+", default=["arena", "corridor"])
@@ -122,10 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     params = {"variants": args.variants, "worlds": args.worlds, "seeds": args.seeds,
               "first_seed": args.seed, "minutes": args.minutes, "control_period_s": PERIOD,
               "out": args.out}  # fmt: skip
-    _common.announce("khepera_learning", params)
+    common.announce("khepera_learning", params)
     jobs = [(v, w, args.seed + k, args.minutes) for v in args.variants for w in args.worlds
             for k in range(args.seeds)]  # fmt: skip
-    progress = _common.Progress("runs", len(jobs))
+    progress = common.Progress("runs", len(jobs))
     t0 = time.perf_counter()
     runs: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
@@ -166,8 +161,8 @@ def main(argv: list[str] | None = None) -> int:
                   "runs")  # fmt: skip
     results = {"benchmark": "khepera_learning", "parameters": params, "dissertation": DISSERTATION,
                "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}  # fmt: skip
-    path = _common.write_results(args.out, results)
-    plt = _common.pyplot()
+    path = common.write_results(args.out, results)
+    plt = common.pyplot()
     fig, axes = plt.subplots(
         1, len(args.worlds), figsize=(5 * len(args.worlds), 3.6), squeeze=False
     )

@@ -15,7 +15,7 @@ The process is pinned to one CPU where the OS allows. Target: at least 100x real
 ``results.json`` and ``khepera_sim_speed.png`` under ``--out``
 (default ``runs/bench/khepera_sim_speed``).
 
-Run: ``python benchmarks/khepera_sim_speed.py [--seed S] [--seconds T] [--out DIR]``.
+Run: ``python -m benchmarks.khepera_sim_speed [--seed S] [--seconds T] [--out DIR]``.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import os
 import time
 
 import numpy as np
-from _common import Progress, announce, parser, pyplot, write_results
 
+from benchmarks.common import Progress, announce, parser, pyplot, write_results
 from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim

@@ -3,7 +3,7 @@
 Starts ``gpfrl_node`` (task ``khepera_avoidance``, learning on) as a process, publishes seeded
 random readings from a probe node at ``--rate`` Hz and times each answer (one ``wheel_cmd`` per
 reading, in order) over DDS on loopback. Run it isolated, as ``make bench`` does:
-``tools/isolated python benchmarks/node_latency.py [--messages 2000] [--seed S]``. Target:
+``tools/isolated python -m benchmarks.node_latency [--messages 2000] [--seed S]``. Target:
 median under 5 ms. Writes ``results.json`` and ``node_latency.png``.
 """
 
@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -20,20 +19,18 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import _common
+from benchmarks import common
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _common.parser("node_latency", __doc__.splitlines()[0])
+    parser = common.parser("node_latency", __doc__.splitlines()[0])
     parser.add_argument("--messages", type=int, default=2000)
     parser.add_argument("--rate", type=float, default=100.0, help="readings per second (100)")
     args = parser.parse_args(argv)
     if args.messages < 10 or args.rate <= 0:
         parser.error("--messages must be at least 10 and --rate > 0")
     if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST":
-        parser.error("run it isolated: tools/isolated python benchmarks/node_latency.py")
+        parser.error("run it isolated: tools/isolated python -m benchmarks.node_latency")
     import rclpy
     from ament_index_python.packages import get_package_prefix
     from rclpy.executors import SingleThreadedExecutor
@@ -42,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
 
     params = {"messages": args.messages, "rate_hz": args.rate, "seed": args.seed,
               "ros_domain_id": os.environ.get("ROS_DOMAIN_ID"), "out": args.out}  # fmt: skip
-    _common.announce("node_latency", params)
+    common.announce("node_latency", params)
     exe = Path(get_package_prefix("gpfrl_core")) / "lib" / "gpfrl_core" / "gpfrl_node"
     tmp = Path(tempfile.mkdtemp(prefix="node_latency."))
     ns = f"/latency{os.getpid()}"
@@ -69,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             pub.publish(Float32MultiArray(data=[0.0] * 11))
             time.sleep(0.05)
         time.sleep(0.5)
-        progress = _common.Progress("readings", args.messages)
+        progress = common.Progress("readings", args.messages)
         sent: list[float] = []
         base = len(arrivals)
         for i in range(args.messages):
@@ -94,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         "p95_ms": float(np.percentile(lat, 95)), "max_ms": float(lat.max()),
         "target_median_ms": 5.0,
     }  # fmt: skip
-    path = _common.write_results(args.out, results)
-    plt = _common.pyplot()
+    path = common.write_results(args.out, results)
+    plt = common.pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.2))
     ax.hist(lat, bins=50, color="tab:blue")
     median = results["median_ms"]

@@ -11,7 +11,7 @@ DDS stays on loopback: the script re-runs itself in a new network namespace (``u
 or ``unshare -rn``) with only ``lo`` up, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a
 ``ROS_DOMAIN_ID`` of its own; it refuses to run where no namespace can be made.
 
-Run (after ``make build``): ``source tools/env.sh && python benchmarks/recorder_throughput.py``
+Run (after ``make build``): ``source tools/env.sh && python -m benchmarks.recorder_throughput``
 (``--rates 100,500,...``, ``--seconds S``, ``--out DIR``; default runs/bench/recorder_throughput).
 """
 
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, write_results
 
 REPO = Path(__file__).resolve().parents[1]
 RECORD = REPO / "ros_ws" / "install" / "gpfrl_bringup" / "lib" / "gpfrl_bringup" / "mcap_record"

@@ -3,12 +3,7 @@ and the same learner with its actor frozen does not (fails when learning breaks)
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-import cartpole as bench  # benchmarks/cartpole.py
+from benchmarks import cartpole as bench
 
 
 def _outcomes(alpha: float, seeds: range) -> list[str]:
@@ -23,7 +18,8 @@ def test_improved_gpfrl_learns_to_balance_and_a_frozen_actor_does_not() -> None:
     assert _outcomes(0.0, seeds).count("balanced") == 0
 
 
-def test_printed_appendix_b_diverges_to_nan_as_the_notes_say() -> None:
+def test_printed_appendix_b_diverges_to_nan() -> None:
+    """docs/gpfrl.md#infinite-actor-factor-and-nan-in-appendix-b"""
     result = bench.run_one(bench.VARIANTS["printed"], 0, 10, 10_000)
     assert result["outcome"] == "diverged (NaN)" and result["trials"] == 1
     guarded = bench.run_one(bench.VARIANTS["guarded"], 0, 50, 10_000)
@@ -35,8 +31,8 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     the plant class (which resets itself after a failure, as cartpole_sim does) end with the
     same learner, trial for trial: one failure test (gpfrl_core.cartpole_limits) for both."""
     import numpy as np
-    from _cartpole_loop import run
 
+    from benchmarks.cartpole_loop import run
     from gpfrl_core import GPFRL
     from gpfrl_core.runner import Runner
     from gpfrl_core.tasks import load_task_file, make_task, task_file_path

@@ -4,7 +4,7 @@ opens and every message in it decodes.
 
 The driver runs in lock-step with the learner and the simulator advances one control period
 per reading, so the run is a function of its seed: the figures below do not depend on the
-machine's load (benchmarks/khepera_learning.py measures the same learner over many seeds)."""
+machine's load (benchmarks.khepera_learning measures the same learner over many seeds)."""
 
 from __future__ import annotations
 

@@ -1,20 +1,12 @@
-"""The grid world of section 6.2.1 and a learning check of GPFRL on it (appendix A)."""
+"""The grid world of section 6.2.1 (the learning checks on it: tests/test_gridworld_learning.py)."""
 
 from __future__ import annotations
-
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gpfrl_core import load_config
-from gpfrl_core.config import shipped_config
-from gpfrl_core.learner import make_params, make_state
 from gpfrl_sim.plants import gridworld
 from gpfrl_sim.plants.gridworld import EAST, NORTH, SOUTH, WEST, GridParams, GridWorld
-
-BENCHMARKS = Path(__file__).resolve().parents[4] / "benchmarks"
 
 
 def at(world: GridWorld, m: int, n: int) -> GridWorld:
@@ -109,46 +101,3 @@ def test_optimal_steps() -> None:
     )
     windy = gridworld.expected_optimal_steps(GridParams(slip=0.2))
     assert 9.0 < windy[0, 0] < 12.0
-
-
-def _play(
-    config: str, random_starts: bool, plays: int, trials: int, fuzzy: bool = False
-) -> tuple[np.ndarray, np.ndarray]:
-    """Mean steps per trial of the benchmark's GPFRL loop and the mean optimum."""
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        import _gridworld_loop as loop
-    finally:
-        sys.path.remove(str(BENCHMARKS))
-    cfg = load_config(shipped_config(config))
-    if fuzzy:
-        cfg = loop.fuzzy_variant(cfg)
-    params, g = make_params(cfg), GridParams()
-    steps = np.zeros((plays, trials), dtype=np.int64)
-    starts = np.zeros((plays, trials), dtype=np.int64)
-    for p in range(plays):
-        rng = np.random.Generator(np.random.PCG64([99, p, 0]))
-        rng_env = np.random.Generator(np.random.PCG64([99, p, 1]))
-        cut = loop.play(
-            params, make_state(cfg), g, random_starts, loop.ORDER_APPENDIX_A, True, 5000,
-            True, rng, rng_env, steps[p], starts[p],
-        )  # fmt: skip
-        assert cut == 0
-    optimum = np.abs(starts // 10 - 4) + np.abs(starts % 10 - 5)
-    return steps.mean(axis=0), optimum.mean(axis=0)
-
-
-def test_gpfrl_as_configured_learns_the_fixed_start_path() -> None:
-    """Appendix A's GPFRL (config/gridworld.yaml): from about 45 steps in trial 1 to the
-    optimal 9 within 20 trials, averaged over 20 plays (seed 99)."""
-    mean, optimum = _play("gridworld", False, 20, 20)
-    assert mean[0] > 2.0 * optimum[0]
-    assert mean[-5:].mean() <= 1.05 * 9.0
-
-
-def test_gpfrl_fuzzy_variant_learns_random_starts_in_ten_trials() -> None:
-    """The benchmark's gpfrl_fuzzy variant: within 5 % of the optimum over trials 10-12
-    (40 plays, seed 99); appendix A's boxes are still about 2x the optimum there."""
-    mean, optimum = _play("gridworld", True, 40, 12, fuzzy=True)
-    assert mean[0] > 2.0 * optimum[0]
-    assert mean[9:].sum() <= 1.05 * optimum[9:].sum()
