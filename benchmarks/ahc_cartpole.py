@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from benchmarks import common
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 from gpfrl_sim.plants import cartpole
 
 ALPHA, BETA, GAMMA, LAMBDA_W, LAMBDA_V = 1000.0, 0.5, 0.95, 0.9, 0.8

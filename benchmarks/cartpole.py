@@ -52,8 +52,8 @@ import numpy as np
 from benchmarks import common
 from benchmarks.cartpole_loop import BALANCED, DIVERGED, run
 from gpfrl_core import GPFRL, LearnerConfig, load_config
-from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_core.config import shipped_config
+from gpfrl_core.jit import JIT_ENABLED
 from gpfrl_sim.plants.cartpole import CartPoleParams
 
 DISSERTATION = {"mean_trials": 3.33, "min_trials": 2, "max_trials": 10, "failed_runs": 4,

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from gpfrl_core import GPFRL, load_config
-from gpfrl_core._jit import JIT_ENABLED, kernel
 from gpfrl_core.config import LearnerConfig, shipped_config
+from gpfrl_core.jit import JIT_ENABLED, kernel
 from gpfrl_core.learner import Params, State, act_kernel, observe_kernel, reset_kernel
 
 

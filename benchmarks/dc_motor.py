@@ -45,8 +45,8 @@ from numpy.typing import NDArray
 from benchmarks import dc_motor_loop as task
 from benchmarks.common import Progress, announce, parser, pyplot, write_results
 from gpfrl_core import GPFRL
-from gpfrl_core._jit import JIT_ENABLED
 from gpfrl_core.config import LearnerConfig
+from gpfrl_core.jit import JIT_ENABLED
 from gpfrl_core.tasks import DCMotorTaskConfig, TaskFile, load_task_file, task_file_path
 from gpfrl_sim.plants import dc_motor
 

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gpfrl_core import performance
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 from gpfrl_core.learner import Params, State, act_kernel, observe_kernel, reset_kernel
 from gpfrl_sim.plants import dc_motor
 

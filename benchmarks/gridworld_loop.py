@@ -6,8 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gpfrl_core import actor, exploration, load_config
-from gpfrl_core._jit import kernel
 from gpfrl_core.config import LearnerConfig
+from gpfrl_core.jit import kernel
 from gpfrl_core.learner import (
     Params,
     State,

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from benchmarks.common import Progress, announce, parser, pyplot, write_results
-from gpfrl_core._jit import JIT_ENABLED
+from gpfrl_core.jit import JIT_ENABLED
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim
 from gpfrl_sim.khepera.world import load_world

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 from gpfrl_sim.plants import gridworld
 
 VALUE_SARSA = 0  # appendix A's SARSA listing

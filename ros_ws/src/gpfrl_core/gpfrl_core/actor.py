@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 #: S-shaped functions.
 LOGISTIC = 0  # eq. 5.3, appendices A and D: 1 / (1 + e^-w), in (0, 1)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 #: |x| at or beyond this (m) is a failure: the cart has reached the end of the track.
 X_LIMIT = 2.4

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
 from gpfrl_core.actor import clamp
+from gpfrl_core.jit import kernel
 
 #: Forms of the internal reinforcement.
 TD_TEXT = 0  # eq. 5.10: r + gamma * p(t) - p(t-1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 NOISE_NONE = 0  # appendix D: no exploration noise
 NOISE_TEXT = 1  # eq. 5.8 as the text explains it: 1 / (1 + e^(-2 p_k))

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 #: Shapes of eq. 5.1.
 LEFT_SHOULDER = 0  # 1 at and below the centre, Gaussian above

@@ -28,8 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gpfrl_core import actor, critic, exploration, fuzzy, selection
-from gpfrl_core._jit import kernel
 from gpfrl_core.config import LearnerConfig, load_config
+from gpfrl_core.jit import kernel
 
 POLICY_FORMAT = "gpfrl-policy/1"
 

@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 DEG = 180.0 / math.pi
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 ARGMAX = 0  # Table 5.1: a = argmax_k (P_k + eta_k)
 ARGMAX_THRESHOLD = 1  # appendix A: argmax if unique and >= epsilon, else a uniform random agent

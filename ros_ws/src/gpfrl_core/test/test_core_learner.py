@@ -231,7 +231,7 @@ def test_the_uncompiled_fallback_learns_identically(tmp_path: Path) -> None:
     script.write_text(
         "import json, sys\n"
         "import numpy as np\n"
-        "from gpfrl_core import GPFRL, load_config, _jit\n"
+        "from gpfrl_core import GPFRL, jit, load_config\n"
         f"cfg = load_config({str(CONFIG_DIR / 'khepera_avoidance.yaml')!r})\n"
         "cfg = cfg.replace(exploration={'width': 'text'}, seed=11)\n"
         "learner = GPFRL(cfg)\n"
@@ -240,7 +240,7 @@ def test_the_uncompiled_fallback_learns_identically(tmp_path: Path) -> None:
         "for _ in range(30):\n"
         "    x = rng.uniform(0.0, 0.6, size=4)\n"
         "    learner.step(x, np.where(x >= 0.15, -1.0, 0.0))\n"
-        "json.dump({'jit': _jit.JIT_ENABLED, 'w': learner.w.tolist()}, sys.stdout)\n"
+        "json.dump({'jit': jit.JIT_ENABLED, 'w': learner.w.tolist()}, sys.stdout)\n"
     )
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     runs = {}

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 from gpfrl_sim.plants import cartpole
 from gpfrl_sim.plants.cartpole import CartPole, CartPoleParams
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 from gpfrl_sim.khepera.world import World, clearance, floor_reading, ray_distance
 from khepera3.robot import (
     BODY_DIAMETER,

@@ -37,7 +37,7 @@ import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from numpy.typing import NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 #: Keys a world file may hold.
 TOP_KEYS = {"name", "bounds", "walls", "boxes", "cylinders", "floor", "ground_patches", "ambient",

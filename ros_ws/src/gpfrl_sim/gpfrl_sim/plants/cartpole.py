@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gpfrl_core import cartpole_limits
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 
 class CartPoleParams(NamedTuple):

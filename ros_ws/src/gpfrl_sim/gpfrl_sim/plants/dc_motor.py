@@ -49,7 +49,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 THETA, OMEGA, CURRENT = 0, 1, 2
 

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gpfrl_core._jit import kernel
+from gpfrl_core.jit import kernel
 
 NORTH, EAST, SOUTH, WEST = 0, 1, 2, 3
 ACTIONS = ("north", "east", "south", "west")

@@ -10,8 +10,11 @@ dissertation's C code behaved.
 Kernels are inlined into the kernels that call them (a call that is not inlined costs tens of
 nanoseconds of reference counting per array). Numba's on-disk cache only notices changes to
 the file of the function it compiled, not to the files of the kernels inlined into it, so the
-cache lives in a folder named after a hash of the sources of every package that defines
-kernels: editing any of them starts a fresh cache.
+cache lives in a folder named after a hash of the sources of gpfrl_core and of every package
+that defines kernels of its own and says so with :func:`register_package` before it defines
+them (``gpfrl_sim`` does, in its ``__init__``): editing any of them starts a fresh cache. A
+kernel's cache folder is fixed when it is defined, so a kernel defined after a registration
+is keyed on every package registered so far, which includes every kernel it can inline.
 """
 
 from __future__ import annotations
@@ -25,8 +28,8 @@ from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-#: Packages whose kernels are inlined across files.
-KERNEL_PACKAGES = ("gpfrl_core", "gpfrl_sim")
+#: Packages whose kernels may be inlined across files: gpfrl_core and those registered.
+_packages: list[str] = ["gpfrl_core"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("GPFRL_NO_JIT", "") not in ("", "0"):
@@ -38,7 +41,7 @@ except ImportError:  # pragma: no cover - depends on the environment
 
 def _sources_digest() -> str:
     digest = hashlib.sha256()
-    for name in KERNEL_PACKAGES:
+    for name in _packages:
         spec = importlib.util.find_spec(name)
         if spec is None or not spec.submodule_search_locations:
             continue
@@ -58,6 +61,17 @@ def _cache_dir() -> str:
 
 if _numba is not None:  # pragma: no cover - depends on the environment
     _numba.config.CACHE_DIR = _cache_dir()
+
+
+def register_package(name: str) -> None:
+    """Key the cache of the kernels defined from now on on package ``name``'s sources too.
+
+    A package that defines kernels calling gpfrl_core's calls this in its ``__init__``."""
+    if name in _packages:
+        return
+    _packages.append(name)
+    if _numba is not None:  # pragma: no cover - depends on the environment
+        _numba.config.CACHE_DIR = _cache_dir()
 
 #: True when kernels are compiled (numba present and not disabled).
 JIT_ENABLED: bool = _numba is not None and not _numba.config.DISABLE_JIT
