@@ -1,11 +1,13 @@
 """Khepera III obstacle avoidance: the dissertation's figure (learned in about 350 steps,
 collisions ending after about 16 s; section 6.2.2.4, Fig. 6.22) over seeds and worlds.
 
-Each run drives the simulated robot (``gpfrl_sim.khepera.robot_sim.KheperaSim``, noise on)
-with the learning node's own task code (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3
-regions, rewards, eq. 6.7 wheel speeds) and learner (``GPFRL.step``), one learning step per
-50 ms control period, as the ROS graph of ``make demo`` does but without the serial link and
-DDS in between. Variants compared (:data:`VARIANTS`):
+Each run is the ROS graph of ``make demo`` in one process
+(``gpfrl_sim.khepera.in_process``): the simulator's protocol server advancing one 50 ms control
+period per ``N`` in its 20 ms steps, the driver's own lock-step cycle (wheel speeds in whole
+firmware units, readings as the float32 ``ir/proximity`` carries them) and the learning node's
+task (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3 regions, rewards, eq. 6.7 wheel speeds)
+and runner, with the demo's seeds (simulator and learner): for one seed a run takes the same
+path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared (:data:`VARIANTS`):
 
 * ``printed``: ``config/tasks/khepera_printed.yaml``, appendix D as printed;
 * ``default``: ``config/tasks/khepera_avoidance.yaml``, the node's default
@@ -35,13 +37,11 @@ from typing import Any
 import numpy as np
 
 from benchmarks import common
-from gpfrl_core import GPFRL
 from gpfrl_core.config import shipped_config
-from gpfrl_core.tasks import TaskFile, load_task_file, make_task
-from gpfrl_sim.khepera.robot_sim import KheperaSim
-from gpfrl_sim.khepera.world import load_world
+from gpfrl_core.tasks import TaskFile, load_task_file
+from gpfrl_sim.khepera.in_process import GraphSettings, KheperaInProcess
 
-PERIOD = 0.05  # s per control period (one reading, one learning step, one command)
+PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning step, command)
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
 STALL_METRES_PER_MINUTE = 0.5  # a minute with less travel than this is a stall
 #: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
@@ -63,37 +63,30 @@ def variant_task_file(name: str) -> TaskFile:
 
 
 def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
-    """One run; the metrics of the module docstring."""
-    tf = variant_task_file(variant)
-    task = make_task(tf)
-    learner = GPFRL(tf.learner.replace(seed=seed))
-    sim = KheperaSim(load_world(world), seed=seed)
+    """One run; the metrics of the module docstring. Cycle ``i``'s ``N`` moves the robot for
+    one period (with the answer to reading ``i - 1``; at rest in the first), then reads."""
+    loop = KheperaInProcess(world, seed, variant_task_file(variant))
     steps = round(minutes * 60.0 / PERIOD)
     per_min = round(60.0 / PERIOD)
     collisions: list[int] = []
     dist_min: list[float] = []
     last_collision_step = -1
-    seen = sim.collisions
+    seen = 0
     distance = forward = minute_dist = 0.0
-    prev = sim.pose.copy()
+    prev = loop.start_pose
     for i in range(steps):
-        x = task.inputs(sim.sense() / 4000.0)
-        u = learner.reset(x) if i == 0 else learner.step(x, task.reward(x))
-        left, right = task.wheel_speeds(u) * sim.units_per_m_s
-        sim.set_speeds(left, right)
-        sim.advance(PERIOD, 0.01)
-        task.measured_wheels(np.array(sim.wheel_speeds()) / sim.units_per_m_s)  # as E reports
-        if sim.collisions != seen:
-            seen = sim.collisions
+        cycle = loop.cycle()
+        if cycle.collisions != seen:
+            seen = cycle.collisions
             last_collision_step = i
-        dx, dy = sim.pose[0] - prev[0], sim.pose[1] - prev[1]
+        dx, dy = cycle.pose[0] - prev[0], cycle.pose[1] - prev[1]
         step = math.hypot(dx, dy)
         distance += step
         minute_dist += step
         forward += dx * math.cos(prev[2]) + dy * math.sin(prev[2])
-        prev = sim.pose.copy()
+        prev = cycle.pose
         if (i + 1) % per_min == 0:
-            collisions.append(sim.collisions - sum(collisions))
+            collisions.append(seen - sum(collisions))
             dist_min.append(round(minute_dist, 3))
             minute_dist = 0.0
     return {
