@@ -13,9 +13,9 @@ Variants (``--variant``, or ``--all`` for every variant, the readings and the sw
   (1/rho) e^-w as a trace, alpha 45, beta 2e-6, gamma 0.98, noise N(0, 1/(1+e^(2p)))/10, the
   failure credited to the reset state, 1/rho unguarded.
 * ``printed_degrees``: the same in degrees with Table 6.6's theta_dot centres +-0.5 (the
-  shipped ``config/cartpole.yaml``).
+  shipped ``learners/cartpole_appendix_b.yaml``).
 * ``guarded``: ``printed_degrees`` with 1/rho kept finite (|rho| >= 1e-3).
-* ``improved`` (the default; ``config/cartpole_improved.yaml``, which the learning node's
+* ``improved`` (the default; ``learners/cartpole_improved.yaml``, which the learning node's
   cart-pole task uses too): GPFRL made to learn from scratch with named changes: the
   failure credited to the state that failed (``credit.state: previous``, ``critic.terminal:
   td``), the critic stepping in the TD direction (``critic.direction: td``), a plain bounded
@@ -52,7 +52,7 @@ import numpy as np
 from benchmarks import common
 from benchmarks.cartpole_loop import BALANCED, DIVERGED, run
 from gpfrl_core import GPFRL, LearnerConfig, load_config
-from gpfrl_core.config import shipped_config
+from gpfrl_core.config import shipped_learner
 from gpfrl_core.jit import JIT_ENABLED
 from gpfrl_sim.plants.cartpole import CartPoleParams
 
@@ -69,7 +69,7 @@ class Variant:
     credit_failed_state: bool = False
     prior: bool = False
     inputs: dict[str, Any] = field(default_factory=dict)  # theta_unit, thetadot_centre
-    config: str = "cartpole"  # the shipped learner configuration it starts from
+    config: str = "cartpole_appendix_b"  # the shipped learner configuration it starts from
 
 
 VARIANTS = {
@@ -87,7 +87,7 @@ VARIANTS = {
 @functools.cache
 def _base_config(name: str) -> dict[str, Any]:
     """A shipped learner configuration, read once."""
-    return load_config(shipped_config(name)).to_dict()
+    return load_config(shipped_learner(name)).to_dict()
 
 
 def make_config(variant: Variant, seed: int, **reading: Any) -> LearnerConfig:

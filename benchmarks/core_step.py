@@ -29,13 +29,14 @@ from pathlib import Path
 import numpy as np
 
 from gpfrl_core import GPFRL, load_config
-from gpfrl_core.config import LearnerConfig, shipped_config
+from gpfrl_core.config import LearnerConfig, shipped_learner
 from gpfrl_core.jit import JIT_ENABLED, kernel
 from gpfrl_core.learner import Params, State, act_kernel, observe_kernel, reset_kernel
 
 
 def config(seed: int) -> LearnerConfig:
-    return load_config(shipped_config("cartpole")).replace(actor={"rho_guard": 0.01}, seed=seed)
+    cfg = load_config(shipped_learner("cartpole_appendix_b"))
+    return cfg.replace(actor={"rho_guard": 0.01}, seed=seed)
 
 
 @kernel

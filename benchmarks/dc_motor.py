@@ -2,7 +2,7 @@
 
 A geared DC motor lifts a 0.5 kg load on a 0.5 m lever (``gpfrl_sim.plants.dc_motor``, gear
 ratio 40 assumed) under bang-bang +-24 V control by one GPFRL agent with 30 rules
-(``config/dc_motor.yaml``). The task is the learning node's: ``config/tasks/dc_motor.yaml``,
+(``learners/dc_motor_appendix_c.yaml``). The task is the learning node's: ``tasks/dc_motor.yaml``,
 computed per controller sample by ``gpfrl_core.performance`` (error, error rate, the IAE/ITAE
 failure signal of eq. 6.19-6.25, the voltage); ``benchmarks.dc_motor_loop`` runs it in a
 compiled loop.
@@ -114,13 +114,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any], float]] = {
 
 
 def task_file() -> TaskFile:
-    """The learning node's DC-motor task file (``config/tasks/dc_motor.yaml``)."""
+    """The learning node's DC-motor task file (``tasks/dc_motor.yaml``)."""
     return load_task_file(task_file_path("dc_motor"))
 
 
 def learner_config(overrides: dict[str, Any], seed: int) -> LearnerConfig:
-    """The task file's learner (``config/dc_motor.yaml``) with a variant's overrides and a
-    seed."""
+    """The task file's learner (``learners/dc_motor_appendix_c.yaml``) with a variant's
+    overrides and a seed."""
     return task_file().learner.replace(**overrides, seed=seed)
 
 

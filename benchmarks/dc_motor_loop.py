@@ -1,6 +1,6 @@
 """The DC-motor benchmark's compiled loop (section 6.3.2, appendix C's protocol) around the
 learning node's own task: the per-sample equations of ``gpfrl_core.performance`` (inputs,
-IAE/ITAE, failure, voltage) with the settings of ``config/tasks/dc_motor.yaml``, and the trial
+IAE/ITAE, failure, voltage) with the settings of ``tasks/dc_motor.yaml``, and the trial
 choreography of ``gpfrl_core.runner.Runner`` for a plant that is reset after a failure.
 
 Each controller sample is one plant state per control period (1e-4 s = 10 Euler steps of

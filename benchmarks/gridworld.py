@@ -33,7 +33,7 @@ from benchmarks.gridworld_loop import play as gpfrl_play
 from benchmarks.tabular import METHODS
 from benchmarks.tabular import play as tabular_play
 from gpfrl_core import load_config
-from gpfrl_core.config import shipped_config
+from gpfrl_core.config import shipped_learner
 from gpfrl_core.learner import make_params, make_state
 from gpfrl_sim.plants import gridworld
 
@@ -59,8 +59,8 @@ class Setting:
 
 
 SETTINGS = (
-    Setting("fixed", 40, 100, False, 0.0, "gridworld", 0.4, 0.01, "6.2/6.3"),
-    Setting("random", 100, 500, True, 0.0, "gridworld", 0.4, 0.01, "6.6/6.7"),
+    Setting("fixed", 40, 100, False, 0.0, "gridworld_appendix_a", 0.4, 0.01, "6.2/6.3"),
+    Setting("random", 100, 500, True, 0.0, "gridworld_appendix_a", 0.4, 0.01, "6.6/6.7"),
     Setting("windy", 40, 100, False, 0.2, "gridworld_windy", 0.1, 0.2, "6.11/6.12"),
 )
 GAMMA = 0.95
@@ -111,7 +111,7 @@ def run_method(
     dead = 0
     if name in GPFRL_METHODS:
         transform, order, zero_p, matlab_max, _ = GPFRL_METHODS[name]
-        cfg = transform(load_config(shipped_config(setting.config)))
+        cfg = transform(load_config(shipped_learner(setting.config)))
         params = make_params(cfg)
         for p in range(plays):
             state = make_state(cfg)

@@ -7,7 +7,7 @@ from benchmarks import cartpole as bench
 
 
 def _outcomes(alpha: float, seeds: range) -> list[str]:
-    variant = bench.VARIANTS["improved"]  # config/cartpole_improved.yaml
+    variant = bench.VARIANTS["improved"]  # learners/cartpole_improved.yaml
     return [bench.run_one(variant, seed, 150, 10_000, alpha=alpha)["outcome"] for seed in seeds]
 
 
@@ -38,7 +38,7 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     from gpfrl_core.tasks import load_task_file, make_task, task_file_path
     from gpfrl_sim.plants.cartpole import CartPole, CartPoleParams
 
-    tf = load_task_file(task_file_path("cartpole"))  # the node's: config/cartpole_improved.yaml
+    tf = load_task_file(task_file_path("cartpole"))  # the node's: learners/cartpole_improved.yaml
     compiled, learner = GPFRL(tf.learner.replace(seed=7)), GPFRL(tf.learner.replace(seed=7))
     max_trials, max_steps = 15, 3000
     _, used, total = run(compiled.params, compiled.state, compiled.rng, CartPoleParams(),

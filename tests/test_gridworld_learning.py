@@ -7,7 +7,7 @@ import numpy as np
 
 from benchmarks import gridworld_loop as loop
 from gpfrl_core import load_config
-from gpfrl_core.config import shipped_config
+from gpfrl_core.config import shipped_learner
 from gpfrl_core.learner import make_params, make_state
 from gpfrl_sim.plants.gridworld import GridParams
 
@@ -16,7 +16,7 @@ def _play(
     config: str, random_starts: bool, plays: int, trials: int, fuzzy: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """Mean steps per trial of the benchmark's GPFRL loop and the mean optimum."""
-    cfg = load_config(shipped_config(config))
+    cfg = load_config(shipped_learner(config))
     if fuzzy:
         cfg = loop.fuzzy_variant(cfg)
     params, g = make_params(cfg), GridParams()
@@ -35,9 +35,9 @@ def _play(
 
 
 def test_gpfrl_as_configured_learns_the_fixed_start_path() -> None:
-    """Appendix A's GPFRL (config/gridworld.yaml): from about 45 steps in trial 1 to the
-    optimal 9 within 20 trials, averaged over 20 plays (seed 99)."""
-    mean, optimum = _play("gridworld", False, 20, 20)
+    """Appendix A's GPFRL (learners/gridworld_appendix_a.yaml): from about 45 steps in trial 1
+    to the optimal 9 within 20 trials, averaged over 20 plays (seed 99)."""
+    mean, optimum = _play("gridworld_appendix_a", False, 20, 20)
     assert mean[0] > 2.0 * optimum[0]
     assert mean[-5:].mean() <= 1.05 * 9.0
 
@@ -45,6 +45,6 @@ def test_gpfrl_as_configured_learns_the_fixed_start_path() -> None:
 def test_gpfrl_fuzzy_variant_learns_random_starts_in_ten_trials() -> None:
     """The benchmark's gpfrl_fuzzy variant: within 5 % of the optimum over trials 10-12
     (40 plays, seed 99); appendix A's boxes are still about 2x the optimum there."""
-    mean, optimum = _play("gridworld", True, 40, 12, fuzzy=True)
+    mean, optimum = _play("gridworld_appendix_a", True, 40, 12, fuzzy=True)
     assert mean[0] > 2.0 * optimum[0]
     assert mean[9:].sum() <= 1.05 * optimum[9:].sum()

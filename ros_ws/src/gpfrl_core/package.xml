@@ -7,6 +7,7 @@
   <maintainer email="maintainers@users.noreply.gpfrlon.example">GPFRL maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>gpfrl_ros</exec_depend>

@@ -11,8 +11,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
-        (f"share/{PACKAGE}/config/tasks", glob("config/tasks/*.yaml")),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),  # the node's parameters
+        (f"share/{PACKAGE}/learners", glob("learners/*.yaml")),  # learner configurations
+        (f"share/{PACKAGE}/tasks", glob("tasks/*.yaml")),  # task files
     ],
     install_requires=["setuptools"],
     zip_safe=True,

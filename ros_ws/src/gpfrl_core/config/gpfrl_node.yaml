@@ -3,8 +3,8 @@
 #     ros2 run gpfrl_core gpfrl_node --ros-args --params-file <this file> -p task:=cartpole
 #     tools/ros2run gpfrl_core gpfrl_node --ros-args --params-file <this file>
 #
-# Not a learner configuration: those are the other files of this folder (cartpole.yaml, ...)
-# and config/tasks/<task>.yaml, which `config` names. `/**` applies the file to the node
+# A ROS parameter file, the only kind under config/: learner configurations are under
+# learners/, task files under tasks/ (which `config` names). `/**` applies the file to the node
 # whatever its name and namespace. Like every node it also has the
 # rclpy parameters use_sim_time (false) and start_type_description_service (true).
 /**:
@@ -14,7 +14,7 @@
     # dc_motor/reference in, dc_motor/voltage out).
     task: khepera_avoidance
     # Task file (YAML): the learner configuration and the task's own settings. Empty: the
-    # shipped share/gpfrl_core/config/tasks/<task>.yaml. Its task must be `task`.
+    # shipped share/gpfrl_core/tasks/<task>.yaml. Its task must be `task`.
     config: ""
     # true: learn online (critic and actor updates, exploration); false: freeze the policy and
     # only exploit it (a policy learned in the simulator, on the real robot).

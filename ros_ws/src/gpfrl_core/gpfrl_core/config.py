@@ -8,7 +8,7 @@ are refused with a :class:`ConfigError` naming the offending key (``actor.alpha`
 Every point where the dissertation's text and its code disagree is an option here. The defaults
 follow appendix D (the Khepera III learner, the product's main task), the one complete program
 that agrees with the text on the T-norm (product, eq. 5.5) and the S-function (eq. 5.3); each
-experiment's YAML file under ``config/`` sets what its own appendix does.
+experiment's YAML file under ``learners/`` sets what its own appendix does.
 """
 
 from __future__ import annotations
@@ -437,16 +437,24 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
     raise TypeError(f"unsupported field type {tp!r} at {path}")  # pragma: no cover
 
 
-def shipped_config(name: str) -> Path:
-    """The path of a configuration shipped with the package (``config/<name>.yaml``), in the
-    source tree or in the install space's ``share/gpfrl_core/config``."""
-    here = Path(__file__).resolve().parent
-    candidates = [
-        here.parent / "config" / f"{name}.yaml",  # source tree
-        here.parents[3] / "share" / "gpfrl_core" / "config" / f"{name}.yaml",  # colcon install
-    ]
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    looked = ", ".join(str(c) for c in candidates)
-    raise ConfigError(f"no shipped configuration {name!r} (looked in {looked})")
+def shipped_file(folder: str, name: str) -> Path:
+    """``<folder>/<name>.yaml`` of the installed gpfrl_core package (its share folder, found
+    through the ament index); ConfigError when it is not there."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    if not name or "/" in name or "\\" in name or name.startswith("."):
+        raise ConfigError(f"{folder}: {name!r} is not the name of a shipped file")
+    try:
+        share = Path(get_package_share_directory("gpfrl_core"))
+    except (PackageNotFoundError, ValueError) as error:
+        raise ConfigError(f"gpfrl_core: not found by the ament index ({error})") from None
+    path = share / folder / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(f.stem for f in (share / folder).glob("*.yaml"))
+        raise ConfigError(f"{folder}: no shipped file {name!r} (shipped: {', '.join(known)})")
+    return path
+
+
+def shipped_learner(name: str) -> Path:
+    """A learner configuration shipped with the package: ``learners/<name>.yaml``."""
+    return shipped_file("learners", name)

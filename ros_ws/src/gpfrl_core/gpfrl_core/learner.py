@@ -305,7 +305,7 @@ def make_state(cfg: LearnerConfig) -> State:
 class GPFRL:
     """A GPFRL learner built from a validated configuration.
 
-    >>> learner = GPFRL(load_config("config/khepera_avoidance.yaml"))  # doctest: +SKIP
+    >>> learner = GPFRL(load_config("learners/khepera_appendix_d.yaml"))  # doctest: +SKIP
     >>> u = learner.reset(x0)                     # start: fuzzify x0, choose an action
     >>> u = learner.step(x1, r=[0, 0, -1, 0])     # learn from the step's outcome, act again
 

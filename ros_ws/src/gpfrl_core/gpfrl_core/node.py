@@ -1,7 +1,7 @@
 """The learning node: ``ros2 run gpfrl_core gpfrl_node``.
 
 It runs one task (parameter ``task``) with the GPFRL learner of that task's file (parameter
-``config``, default the shipped ``config/tasks/<task>.yaml``). What an observation means, the
+``config``, default the shipped ``tasks/<task>.yaml``). What an observation means, the
 rewards, failures and commands are the task's (``gpfrl_core.tasks``), the trials the runner's
 (``gpfrl_core.runner``); the node adds one adapter per task (``ADAPTERS``: topics, QoS and the
 conversion of messages to observations and of commands to messages):

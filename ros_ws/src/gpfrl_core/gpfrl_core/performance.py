@@ -5,7 +5,8 @@ take the same learning steps (docs/gpfrl.md, "DC motor", gives the reading).
 
 A controller *sample* is one plant state per control period (``period``, 1e-4 s: what
 ``dc_motor_sim`` publishes once per command in lock-step). Per sample, with the angle theta and
-the reference in radians from the plant and the inputs in the units of ``config/dc_motor.yaml``:
+the reference in radians from the plant and the inputs in the units of
+``learners/dc_motor_appendix_c.yaml``:
 
 * error e = reference - theta, in degrees;
 * error rate = -omega / rate_unit, omega the output shaft's speed the plant reports: the rate

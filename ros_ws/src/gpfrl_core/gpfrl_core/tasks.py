@@ -2,7 +2,7 @@
 
 Each task class implements the interface :class:`gpfrl_core.runner.Task` (inputs from an
 observation, failure, reward, command, reset), which :class:`gpfrl_core.runner.Runner` drives
-for the node and the benchmarks alike. A task file (``config/tasks/<task>.yaml``) names the
+for the node and the benchmarks alike. A task file (``tasks/<task>.yaml``) names the
 learner configuration and the task's own settings. Everything here is plain Python over numpy
 (no ROS), so the node, the tests and the benchmarks share it.
 """
@@ -26,7 +26,8 @@ from gpfrl_core.config import (
     choices,
     load_config,
     read_yaml_mapping,
-    shipped_config,
+    shipped_file,
+    shipped_learner,
 )
 from khepera3.robot import RING_HEADINGS_DEG
 
@@ -383,11 +384,16 @@ class TaskFile:
     settings: Any
 
 
+def shipped_task_file(name: str) -> Path:
+    """A task file shipped with the package: ``tasks/<name>.yaml``."""
+    return shipped_file("tasks", name)
+
+
 def task_file_path(task: str) -> Path:
     """The shipped task file of ``task``."""
     if task not in TASKS:
         raise ConfigError(f"task: {task!r} is not one of {', '.join(TASKS)}")
-    return shipped_config(f"tasks/{task}")
+    return shipped_task_file(task)
 
 
 def load_task_file(source: str | Path | Mapping[str, Any]) -> TaskFile:
@@ -416,7 +422,7 @@ def load_task_file(source: str | Path | Mapping[str, Any]) -> TaskFile:
             learner = load_config(learner_src)
         elif isinstance(learner_src, str):
             candidate = base / learner_src
-            learner = load_config(candidate if candidate.suffix else shipped_config(learner_src))
+            learner = load_config(candidate if candidate.suffix else shipped_learner(learner_src))
         else:
             raise ConfigError("learner: a configuration name, a path or a mapping is needed")
         settings = build_dataclass(_TASK_CONFIGS[task], data.get("settings") or {}, "settings")

@@ -17,7 +17,7 @@ import pytest
 
 from gpfrl_core import GPFRL, LearnerConfig, PolicyFileError, load_config
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
+LEARNERS = Path(__file__).resolve().parents[1] / "learners"  # the source tree's
 E2 = math.exp(-2.0)
 
 
@@ -127,7 +127,7 @@ def test_zero_firing_gives_no_probability_no_step_and_no_nan() -> None:
 
 
 def test_saturated_weights_keep_probabilities_in_range() -> None:
-    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner = GPFRL(load_config(LEARNERS / "khepera_appendix_d.yaml"))
     learner.reset([0.0, 0.0, 0.0, 0.0])
     for _ in range(200):
         learner.step([0.5, 0.0, 0.0, 0.0], r=[-1.0, 0.0, 0.0, 0.0])
@@ -148,7 +148,7 @@ def _trajectory(learner: GPFRL, n: int, seed: int = 7) -> np.ndarray:
 
 
 def _noisy_khepera(seed: int = 3) -> LearnerConfig:
-    return load_config(CONFIG_DIR / "khepera_avoidance.yaml").replace(
+    return load_config(LEARNERS / "khepera_appendix_d.yaml").replace(
         exploration={"width": "text"}, seed=seed
     )
 
@@ -204,7 +204,7 @@ def test_loading_what_is_not_a_policy_fails_clearly(tmp_path: Path) -> None:
 
 
 def test_inputs_and_rewards_are_checked() -> None:
-    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner = GPFRL(load_config(LEARNERS / "khepera_appendix_d.yaml"))
     learner.reset(np.zeros(4))
     with pytest.raises(ValueError, match="expected 4 inputs"):
         learner.step([0.1, 0.2], r=0.0)
@@ -216,9 +216,9 @@ def test_inputs_and_rewards_are_checked() -> None:
         learner.step(np.zeros(4), r=math.inf)
 
 
-@pytest.mark.parametrize("name", ["khepera_avoidance", "cartpole"])
+@pytest.mark.parametrize("name", ["khepera_appendix_d", "cartpole_appendix_b"])
 def test_shipped_configurations_load(name: str) -> None:
-    cfg = load_config(CONFIG_DIR / f"{name}.yaml")
+    cfg = load_config(LEARNERS / f"{name}.yaml")
     assert cfg.n_rules == 16
     learner = GPFRL(cfg)
     u = learner.reset(np.zeros(4))
@@ -232,7 +232,7 @@ def test_the_uncompiled_fallback_learns_identically(tmp_path: Path) -> None:
         "import json, sys\n"
         "import numpy as np\n"
         "from gpfrl_core import GPFRL, jit, load_config\n"
-        f"cfg = load_config({str(CONFIG_DIR / 'khepera_avoidance.yaml')!r})\n"
+        f"cfg = load_config({str(LEARNERS / 'khepera_appendix_d.yaml')!r})\n"
         "cfg = cfg.replace(exploration={'width': 'text'}, seed=11)\n"
         "learner = GPFRL(cfg)\n"
         "learner.reset(np.zeros(4))\n"
@@ -321,12 +321,12 @@ def test_yaml_file_errors_name_the_file(tmp_path: Path) -> None:
 
 
 def test_configuration_round_trips_through_plain_data() -> None:
-    cfg = load_config(CONFIG_DIR / "cartpole.yaml")
+    cfg = load_config(LEARNERS / "cartpole_appendix_b.yaml")
     assert LearnerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
 
 
 def test_a_frozen_policy_acts_without_learning() -> None:
-    learner = GPFRL(load_config(CONFIG_DIR / "khepera_avoidance.yaml"))
+    learner = GPFRL(load_config(LEARNERS / "khepera_appendix_d.yaml"))
     learner.reset(np.zeros(4))
     for _ in range(20):
         learner.step([0.5, 0.0, 0.0, 0.0], r=[-1.0, 0.0, 0.0, 0.0])

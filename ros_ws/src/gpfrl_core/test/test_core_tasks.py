@@ -24,7 +24,7 @@ from gpfrl_core.tasks import (
     make_task,
 )
 
-TASKS = Path(__file__).resolve().parents[1] / "config" / "tasks"
+TASKS = Path(__file__).resolve().parents[1] / "tasks"  # the source tree's task files
 
 
 def test_eq_6_3_weights_by_the_angle_to_the_region() -> None:
@@ -254,11 +254,11 @@ def test_runner_sends_zero_for_a_diverged_learner_and_a_frozen_one_does_not_lear
         ({"task": "hover", "learner": "cartpole"}, r"task: 'hover' is not one of"),
         ({"task": "cartpole", "learner": "cartpole", "extra": 1}, r"extra: unknown key"),
         ({"task": "cartpole", "learner": 3}, r"learner: a configuration name"),
-        ({"task": "cartpole", "learner": "cartpole", "settings": {"x_limit": -1.0}},
+        ({"task": "cartpole", "learner": "cartpole_appendix_b", "settings": {"x_limit": -1.0}},
          r"x_limit, theta_limit_deg and force_max must be > 0"),
-        ({"task": "khepera_avoidance", "learner": "khepera_avoidance",
+        ({"task": "khepera_avoidance", "learner": "khepera_appendix_d",
           "settings": {"regions_deg": [0.0, 90.0]}}, r"settings.regions_deg: the learner has 4"),
-        ({"task": "khepera_avoidance", "learner": "khepera_avoidance",
+        ({"task": "khepera_avoidance", "learner": "khepera_appendix_d",
           "settings": {"progress_agents": [7]}}, r"progress_agents: agent indices are 0..3"),
     ],
 )  # fmt: skip
@@ -269,9 +269,9 @@ def test_task_file_errors_name_the_key(data: dict, message: str) -> None:
 
 def test_declared_prior_adds_to_the_rules_that_use_the_function() -> None:
     from gpfrl_core import GPFRL, load_config
-    from gpfrl_core.config import shipped_config
+    from gpfrl_core.config import shipped_learner
 
-    cfg = load_config(shipped_config("khepera_improved"))
+    cfg = load_config(shipped_learner("khepera_improved"))
     learner = GPFRL(cfg)
     front_near = learner.params.rules[:, 0] == 1
     np.testing.assert_array_equal(learner.w[front_near, 3], 1.0)  # turn_right when front near
@@ -281,3 +281,13 @@ def test_declared_prior_adds_to_the_rules_that_use_the_function() -> None:
     bad["actor"]["prior"] = [{"input": "top", "mf": 1, "agent": "forward", "weight": 1.0}]
     with pytest.raises(ValueError, match=r"actor.prior\[0\].input: no input named 'top'"):
         load_config(bad)
+
+
+@pytest.mark.parametrize("name", ["../tasks/cartpole", "/etc/passwd", ".hidden", "", "nope"])
+def test_a_shipped_file_is_found_by_name_only(name: str) -> None:
+    """Names from a task file or a parameter are names, never paths out of the package."""
+    from gpfrl_core.config import ConfigError, shipped_learner
+
+    with pytest.raises(ConfigError, match="learners: "):
+        shipped_learner(name)
+    assert shipped_learner("khepera_improved").parent.name == "learners"

@@ -1,7 +1,7 @@
 # DC-motor position control, as appendix C programs it (section 6.3.2, Tables 6.11-6.13).
 # Inputs: the error e = theta_ref - theta in degrees (6 MFs, Table 6.11) and its rate
 # (5 MFs, Table 6.12; appendix C: 10000 x the difference of e over one plant step of 1e-5 s,
-# limited to +-0.1 deg before scaling: units of 10 deg/s; the task, config/tasks/dc_motor.yaml,
+# limited to +-0.1 deg before scaling: units of 10 deg/s; the task, tasks/dc_motor.yaml,
 # takes it from the output speed). 6 x 5 = 30 rules by product (appendix C's MUL), the error
 # varying slowest in the rule index (the core's order; appendix C loops the rate outermost).
 # Error MFs: shoulders at -85 and +85, centres between them (CFuzzy::Fuzzy_G). The sds of the

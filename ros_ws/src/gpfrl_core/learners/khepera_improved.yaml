@@ -1,6 +1,6 @@
 # Khepera III obstacle avoidance made to roam (the learning node's default for the Khepera
 # task; measured by `make demo` and benchmarks/khepera_learning.py). Appendix D's learner
-# (config/khepera_avoidance.yaml) with these named changes:
+# (learners/khepera_appendix_d.yaml) with these named changes:
 # - membership functions rescaled to where the IR readings change: far below 0.02, near above
 #   0.2 (appendix D's 0.2 / 0.4 both lie within the last 3 cm before contact, where the robot
 #   can no longer turn away);
@@ -10,7 +10,7 @@
 # - the reinforcement credited to the rules the action was chosen in (credit.state: previous);
 # - declared prior knowledge (reported as such): turn right when the front is near (weight +1),
 #   which breaks the tie between the turning agents that per-region rewards leave (the notes'
-#   rocking). The task file adds a progress reward (config/tasks/khepera_avoidance.yaml).
+#   rocking). The task file adds a progress reward (tasks/khepera_avoidance.yaml).
 inputs:
   - name: front
     mfs: &far_near

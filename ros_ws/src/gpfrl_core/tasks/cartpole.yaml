@@ -1,5 +1,5 @@
 # The cart-pole task of the learning node (section 6.3.1): the learner of
-# config/cartpole_improved.yaml (appendix B as printed, config/cartpole.yaml, diverges to NaN),
+# learners/cartpole_improved.yaml (appendix B as printed, learners/cartpole_appendix_b.yaml, diverges to NaN),
 # failure at |x| >= 2.4 m or |theta| >= 12 degrees (r = -1, a terminal step), force in N.
 task: cartpole
 learner: cartpole_improved

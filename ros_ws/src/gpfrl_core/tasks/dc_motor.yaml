@@ -1,11 +1,11 @@
 # The DC-motor task of the learning node and of benchmarks/dc_motor.py (section 6.3.2): the
-# learner of config/dc_motor.yaml; per controller sample (one plant state per period s):
+# learner of learners/dc_motor_appendix_c.yaml; per controller sample (one plant state per period s):
 # error = reference - angle in degrees, error rate = -(change of the angle) / period /
 # rate_unit (units of 10 deg/s, limited to +-rate_limit, 0 at a trial's start), IAE/ITAE
 # failure (eq. 6.23-6.25: IAE_max = iae_base + delta^2 / iae_jump_div, ITAE_max = IAE_max /
 # itae_div; fail_on_both: the text's "and" instead of the code's "or"), +-voltage_max V.
 # docs/gpfrl.md ("DC motor") gives the reading.
 task: dc_motor
-learner: dc_motor
+learner: dc_motor_appendix_c
 settings: {period: 1.0e-4, rate_unit: 10.0, rate_limit: 1000.0, iae_base: 1.8,
            iae_jump_div: 2000.0, itae_div: 10.0, fail_on_both: false, voltage_max: 24.0}

@@ -1,8 +1,8 @@
 # The Khepera III obstacle-avoidance task of the learning node (section 6.2.2).
 # `learner` names a configuration shipped in config/ (or a path next to this file, or a
 # mapping); `settings` are the task's (gpfrl_core.tasks.KheperaTaskConfig).
-# Default: config/khepera_improved.yaml with a progress reward, the variant that roams;
-# config/tasks/khepera_printed.yaml is appendix D as printed.
+# Default: learners/khepera_improved.yaml with a progress reward, the variant that roams;
+# tasks/khepera_printed.yaml is appendix D as printed.
 task: khepera_avoidance
 learner: khepera_improved
 settings:

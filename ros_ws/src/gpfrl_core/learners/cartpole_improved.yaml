@@ -1,5 +1,5 @@
 # Cart-pole: GPFRL made to learn from scratch (benchmarks/cartpole.py variant `improved`).
-# Appendix B's learner (config/cartpole.yaml: degrees, Table 6.6's centres, MIN T-norm, signed
+# Appendix B's learner (learners/cartpole_appendix_b.yaml: degrees, Table 6.6's centres, MIN T-norm, signed
 # S, alpha 100 instead of 45) with these named changes:
 # - the failure is credited to the state that failed (credit.state: previous, critic.terminal:
 #   td) instead of to the reset state;
