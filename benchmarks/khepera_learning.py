@@ -7,11 +7,12 @@ period per ``N`` in its 20 ms steps, the driver's own lock-step cycle (wheel spe
 firmware units, readings as the float32 ``ir/proximity`` carries them) and the learning node's
 task (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3 regions, rewards, eq. 6.7 wheel speeds)
 and runner, with the demo's seeds (simulator and learner): for one seed a run takes the same
-path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared (:data:`VARIANTS`):
+path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
+(:data:`VARIANTS`):
 
-* ``printed``: ``config/tasks/khepera_printed.yaml``, appendix D as printed;
-* ``default``: ``config/tasks/khepera_avoidance.yaml``, the node's default
-  (``config/khepera_improved.yaml`` and a progress reward);
+* ``printed``: ``tasks/khepera_printed.yaml``, appendix D as printed;
+* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default
+  (``learners/khepera_improved.yaml`` and a progress reward);
 * ``stall``: the default with a stall penalty (``stall: 1``: -1 for the forward agent when the
   wheels report under a quarter of the commanded speed);
 * ``explore``: the default with stochastic exploration where the critic's prediction falls
@@ -37,8 +38,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks import common
-from gpfrl_core.config import shipped_config
-from gpfrl_core.tasks import TaskFile, load_task_file
+from gpfrl_core.tasks import TaskFile, load_task_file, shipped_task_file
 from gpfrl_sim.khepera.in_process import GraphSettings, KheperaInProcess
 
 PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning step, command)
@@ -57,7 +57,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
 def variant_task_file(name: str) -> TaskFile:
     """The task file of variant ``name`` with its overrides applied."""
     file, settings, learner = VARIANTS[name]
-    tf = load_task_file(shipped_config(f"tasks/{file}"))
+    tf = load_task_file(shipped_task_file(file))
     return dataclasses.replace(tf, learner=tf.learner.replace(**learner),
                                settings=dataclasses.replace(tf.settings, **settings))  # fmt: skip
 
