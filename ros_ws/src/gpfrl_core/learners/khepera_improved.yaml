@@ -9,8 +9,8 @@
 # - the bounded actor step dS/dw (actor.gradient: s_derivative) instead of (1/rho) e^-w;
 # - the reinforcement credited to the rules the action was chosen in (credit.state: previous);
 # - declared prior knowledge (reported as such): turn right when the front is near (weight +1),
-#   which breaks the tie between the turning agents that per-region rewards leave (the notes'
-#   rocking). The task file adds a progress reward (tasks/khepera_avoidance.yaml).
+#   which breaks the tie between the turning agents that per-region rewards leave (the rocking
+#   of docs/gpfrl.md#per-region-reward-tie-between-the-turning-agents). The task file adds a progress reward (tasks/khepera_avoidance.yaml).
 inputs:
   - name: front
     mfs: &far_near

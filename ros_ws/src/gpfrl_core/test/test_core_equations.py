@@ -130,7 +130,8 @@ def test_gradient_factor_of_appendix_d() -> None:
     )
 
 
-def test_gradient_factor_is_lopsided_as_the_notes_say() -> None:
+def test_gradient_factor_is_lopsided() -> None:
+    """docs/gpfrl.md#lopsided-actor-factor"""
     g = _factors([-3.0, 3.0], actor.LOGISTIC, actor.GRAD_CODE)
     assert g[0] > 400.0 * g[1]  # negative weights get large steps, positive ones almost none
 
@@ -148,7 +149,7 @@ def test_bounded_gradient_factor_is_the_derivative_of_s() -> None:
 
 
 def test_signed_s_at_zero_weight_gives_an_infinite_factor_unless_guarded() -> None:
-    # appendix B: rho = 2/(1+e^0) - 1 = 0, so (1/rho) e^0 is infinite, as the notes warn
+    # appendix B: rho = 2/(1+e^0) - 1 = 0, so (1/rho) e^0 is infinite (docs/gpfrl.md#infinite-actor-factor-and-nan-in-appendix-b)
     assert _factors([0.0], actor.SIGNED, actor.GRAD_CODE)[0] == INF
     np.testing.assert_allclose(_factors([0.0], actor.SIGNED, actor.GRAD_CODE, 0.01), [100.0])
 
@@ -169,7 +170,7 @@ def test_actor_update_leaves_nan_as_the_c_code_does() -> None:
     w = np.zeros((1, 1))
     g = np.array([[INF]])
     actor.actor_update(w, 1.0, np.array([0.0]), np.ones((1, 1)), g, -10.0, 10.0)
-    assert math.isnan(w[0, 0])  # 0 * inf: the NaN the notes describe, not hidden by the clamp
+    assert math.isnan(w[0, 0])  # 0 * inf: NaN, not hidden by the clamp
 
 
 # --- eq. 5.10, 5.11, 5.19 ----------------------------------------------------------------------
