@@ -149,7 +149,8 @@ def test_bounded_gradient_factor_is_the_derivative_of_s() -> None:
 
 
 def test_signed_s_at_zero_weight_gives_an_infinite_factor_unless_guarded() -> None:
-    # appendix B: rho = 2/(1+e^0) - 1 = 0, so (1/rho) e^0 is infinite (docs/gpfrl.md#infinite-actor-factor-and-nan-in-appendix-b)
+    # appendix B: rho = 2/(1+e^0) - 1 = 0, so (1/rho) e^0 is infinite
+    # (docs/gpfrl.md#infinite-actor-factor-and-nan-in-appendix-b)
     assert _factors([0.0], actor.SIGNED, actor.GRAD_CODE)[0] == INF
     np.testing.assert_allclose(_factors([0.0], actor.SIGNED, actor.GRAD_CODE, 0.01), [100.0])
 

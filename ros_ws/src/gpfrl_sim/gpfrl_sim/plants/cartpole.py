@@ -5,7 +5,8 @@ positive theta leans towards +x. Force in N, limited to +-``force_max``. Euler i
 step ``tau`` as eq. 6.10/6.11 (and appendix B) do: positions advance with the old velocities.
 
 Gravity enters eq. 6.8 as +g: appendix B's ``GRAVITY -9.8`` makes the upright pole stable
-(docs/gpfrl.md#cart-pole-gravity-sign-and-angle-units), so the plant uses g = 9.8 in the sense of Barto et al.
+(docs/gpfrl.md#cart-pole-gravity-sign-and-angle-units), so the plant uses g = 9.8 in the
+sense of Barto et al.
 """
 
 from __future__ import annotations
