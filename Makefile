@@ -56,6 +56,7 @@ lint: $(VENV_STAMP)
 
 # The main job: the simulated Khepera, the driver, the learner and the recorder, in a network
 # namespace of their own; results under runs/khepera-<time>/ (ARGS='--minutes 3 --seed 1').
+# ARGS='--task cartpole' or '--task dc_motor': the plant graph, results under runs/<task>-<time>/.
 demo: $(BUILD_STAMP)
 	tools/isolated python -m gpfrl_bringup.khepera_demo $(ARGS)
 

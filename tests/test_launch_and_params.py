@@ -1,11 +1,12 @@
-"""The launch files (checked statically: `launch` is not on PyPI) and the parameter files (each
-loaded by its node, and naming exactly the parameters the node declares, with their defaults)."""
+"""The graphs (gpfrl_bringup.graphs: every node an installed executable that takes the
+parameters the graph gives it), the launch files built from them (checked statically: `launch`
+is not on PyPI) and the parameter files (each loaded by its node, and naming exactly the
+parameters the node declares, with their defaults)."""
 
 from __future__ import annotations
 
 import ast
 import math
-import os
 import time
 import uuid
 from pathlib import Path
@@ -14,29 +15,55 @@ from typing import Any
 import pytest
 import yaml
 
+from gpfrl_bringup import graphs
+from gpfrl_bringup.graphs import NodeSpec
+from gpfrl_bringup.khepera_demo import command
 from tests.rosfixtures import wait_for
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "ros_ws" / "src"
 INSTALL = REPO / "ros_ws" / "install"
 LAUNCH = SRC / "gpfrl_bringup" / "launch"
-LAUNCH_FILES = ["khepera_sim", "khepera_real", "cartpole", "dc_motor"]
-
-# node executable -> (package, node name, parameter file)
-NODES = {
-    "khepera_sim": ("gpfrl_sim", "khepera_sim", "khepera_sim"),
-    "cartpole_sim": ("gpfrl_sim", "cartpole_sim", "cartpole_sim"),
-    "dc_motor_sim": ("gpfrl_sim", "dc_motor_sim", "dc_motor_sim"),
-    "khepera_driver": ("khepera_driver", "khepera_driver", "khepera_driver"),
-    "gpfrl_node": ("gpfrl_core", "gpfrl_node", "gpfrl_node"),
-    "mcap_record": ("gpfrl_bringup", "mcap_recorder", "mcap_record"),
-}
-PARAM_FILES = {**{exe: (pkg, f) for exe, (pkg, _, f) in NODES.items()},
-               "mcap_play": ("gpfrl_bringup", "mcap_play")}  # fmt: skip
-
 
 # What rclpy declares on every node; the files leave them out.
 BUILTIN = {"use_sim_time", "start_type_description_service"}
+
+
+def _test_values(tmp: Path) -> dict[str, Any]:
+    """Argument values that keep a graph here: no real port, nothing written outside tmp, the
+    recorder on."""
+    return {
+        "port_link": str(tmp / "khepera3_sim"),
+        "port": str(tmp / "absent"),
+        "policy_file": str(tmp / "policy.npz"),
+        "output": str(tmp / "rec"),
+        "record": True,
+    }
+
+
+def _bound(tmp: Path) -> dict[str, tuple[NodeSpec, ...]]:
+    """Every graph with every node started (the plant graph once per plant), for ``tmp``."""
+    out = {}
+    for name, make in graphs.GRAPHS.items():
+        graph = make()
+        known = {a.name for a in graph.arguments}
+        values = {k: v for k, v in _test_values(tmp).items() if k in known}
+        if name == "plant":
+            for plant in graphs.PLANTS:
+                out[plant] = graph.resolve(plant=plant, **values)
+        else:
+            out[name] = graph.resolve(**values)
+    return out
+
+
+#: executable -> (package, node name, parameter file), every node of every graph
+NODES = {
+    n.executable: (n.package, n.name, n.config)
+    for nodes in _bound(Path("/nonexistent")).values()
+    for n in nodes
+}
+PARAM_FILES = {**{exe: (pkg, f) for exe, (pkg, _, f) in NODES.items()},
+               "mcap_play": ("gpfrl_bringup", "mcap_play")}  # fmt: skip
 
 
 def _param_file(package: str, name: str) -> Path:
@@ -47,180 +74,110 @@ def _file_values(package: str, name: str) -> dict[str, Any]:
     return yaml.safe_load(_param_file(package, name).read_text())["/**"]["ros__parameters"]
 
 
-# --- the launch files, statically ----------------------------------------------------------
+# --- the graphs and the launch files ---------------------------------------------------------
 
 
-class LaunchFile:
-    """What a launch file says: its arguments, its nodes and their parameters."""
-
-    def __init__(self, path: Path) -> None:
-        source = path.read_text()
-        compile(source, str(path), "exec")  # it compiles
-        self.tree = ast.parse(source)
-        self.constants = {
-            t.id: n.value.value
-            for n in self.tree.body
-            if isinstance(n, ast.Assign) and isinstance(n.value, ast.Constant)
-            for t in n.targets
-            if isinstance(t, ast.Name)
-        }
-        calls = [n for n in ast.walk(self.tree) if isinstance(n, ast.Call)]
-        self.arguments = {
-            self.text(c.args[0]): self.text(self.keyword(c, "default_value"))
-            for c in calls
-            if self.name(c) == "DeclareLaunchArgument"
-        }
-        # LaunchConfiguration("x"), and arg("x", type) (the files' helper that wraps one)
-        self.used = {
-            self.text(c.args[0])
-            for c in calls
-            if self.name(c) in ("LaunchConfiguration", "arg")
-            and isinstance(c.args[0], ast.Constant)
-        }
-        self.nodes = [c for c in calls if self.name(c) == "Node"]
-
-    @staticmethod
-    def name(call: ast.Call) -> str:
-        return call.func.id if isinstance(call.func, ast.Name) else ""
-
-    @staticmethod
-    def keyword(call: ast.Call, name: str) -> ast.expr:
-        (value,) = [k.value for k in call.keywords if k.arg == name]
-        return value
-
-    def text(self, node: ast.expr) -> Any:
-        """A constant, a module constant, or an f-string of those."""
-        if isinstance(node, ast.Constant):
-            return node.value
-        if isinstance(node, ast.Name):
-            return self.constants[node.id]
-        if isinstance(node, ast.JoinedStr):
-            return "".join(
-                str(self.text(v.value if isinstance(v, ast.FormattedValue) else v))
-                for v in node.values
-            )
-        raise AssertionError(f"not a constant: {ast.dump(node)}")
-
-    def node(self, executable: str) -> ast.Call:
-        (call,) = [n for n in self.nodes if self.text(self.keyword(n, "executable")) == executable]
-        return call
-
-    def parameters(self, node: ast.Call) -> tuple[tuple[str, str], dict[str, Any]]:
-        """The node's parameter file (package, name) and its overrides (constants as values,
-        launch arguments as ("arg", name, type))."""
-        entries = self.keyword(node, "parameters").elts
-        call = entries[0]
-        assert isinstance(call, ast.Call) and self.name(call) == "config", "a file comes first"
-        file = (self.text(call.args[0]), self.text(call.args[1]))
-        overrides: dict[str, Any] = {}
-        for entry in entries[1:]:
-            assert isinstance(entry, ast.Dict)
-            for key, value in zip(entry.keys, entry.values, strict=True):
-                if isinstance(value, ast.Call) and self.name(value) == "arg":
-                    overrides[self.text(key)] = ("arg", self.text(value.args[0]), value.args[1].id)
-                else:
-                    overrides[self.text(key)] = self.text(value)
-        return file, overrides
+def test_every_graph_node_is_installed_with_its_parameter_file_and_parameters() -> None:
+    """Each node an installed executable with its installed parameter file, and every
+    parameter a graph sets one that the node declares (the file names exactly those), of the
+    file's type."""
+    for graph, nodes in _bound(Path("/tmp")).items():
+        for n in nodes:
+            path = INSTALL / n.package / "lib" / n.package / n.executable
+            assert path.is_file(), f"{graph}: {path}"
+            share = INSTALL / n.package / "share" / n.package / "config" / f"{n.config}.yaml"
+            assert share.read_bytes() == _param_file(n.package, n.config).read_bytes()
+            in_file = _file_values(n.package, n.config)
+            for key, value in n.parameters.items():
+                assert key in in_file, f"{graph}: {n.name} has no parameter {key}"
+                kind = type(in_file[key])
+                ok = type(value) is kind or (kind is float and type(value) is int)
+                assert ok, f"{graph}: {n.name}.{key} = {value!r}, the file's is a {kind.__name__}"
 
 
-@pytest.fixture(scope="module", params=LAUNCH_FILES)
-def launch_file(request: pytest.FixtureRequest) -> tuple[str, LaunchFile]:
-    return request.param, LaunchFile(LAUNCH / f"{request.param}.launch.py")
+def test_graph_arguments_are_checked() -> None:
+    graph = graphs.plant()
+    assert [n.executable for n in graph.resolve(plant="dc_motor", record=True)] == [
+        "mcap_record", "gpfrl_node", "dc_motor_sim"]  # fmt: skip
+    assert graph.values(plant="dc_motor")["output"] == "runs/dc_motor"  # a default from another
+    assert dict(graph.resolve(seed=3)[0].parameters)["seed"] == 3  # "{seed}" keeps the int
+    assert graphs.khepera_sim().values(rate_hz=50)["rate_hz"] == 50.0  # an int for a float
+    for bad in ({"plant": "pendulum"}, {"seed": 1.5}, {"learning": "true"}, {"record": 1},
+                {"speed": 1.0}):  # fmt: skip
+        with pytest.raises(ValueError, match="argument"):
+            graph.resolve(**bad)
+    with pytest.raises(ValueError, match="names no argument"):
+        graphs.Graph("g", "", (), (NodeSpec("p", "e", "n", {"x": "{missing}"}),))
 
 
-def test_launch_files_are_installed(launch_file, ros_workspace) -> None:
-    name, _ = launch_file
+def test_a_graph_string_splits_into_text_and_arguments() -> None:
+    """What the launch files turn into text and LaunchConfiguration substitutions."""
+    Ref = graphs.Ref
+    assert graphs.parts("{plant}_sim") == [Ref("plant"), "_sim"]
+    assert graphs.parts("runs/{plant}") == ["runs/", Ref("plant")]
+    assert graphs.parts("{a}{b}") == [Ref("a"), Ref("b")]
+    assert graphs.parts("arena") == ["arena"]
+    assert graphs.fill("{learning}", {"learning": False}) is False
+    assert graphs.fill("x_{learning}", {"learning": False}) == "x_false"
+
+
+def test_the_launch_files_are_the_graphs_and_installed(ros_workspace) -> None:
+    """One launch file per graph, each only turning its graph into a launch description: it
+    imports the graph and launch_util.launch_description and holds no node, argument or
+    parameter of its own."""
+    assert {p.name for p in LAUNCH.glob("*.py")} == {f"{g}.launch.py" for g in graphs.GRAPHS}
     installed = ros_workspace / "gpfrl_bringup" / "share" / "gpfrl_bringup" / "launch"
-    assert (installed / f"{name}.launch.py").read_bytes() == (
-        LAUNCH / f"{name}.launch.py"
-    ).read_bytes()
+    for name in graphs.GRAPHS:
+        path = LAUNCH / f"{name}.launch.py"
+        assert (installed / path.name).read_bytes() == path.read_bytes()
+        tree = ast.parse(path.read_text())
+        imports = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                   for a in n.names}  # fmt: skip
+        assert ("gpfrl_bringup.graphs", name) in imports, name
+        assert ("gpfrl_bringup.launch_util", "launch_description") in imports, name
+        (function,) = [n for n in tree.body if isinstance(n, ast.FunctionDef)]
+        assert function.name == "generate_launch_description"
+        (body,) = function.body
+        assert ast.unparse(body) == f"return launch_description({name}())"
+        constants = [n for n in ast.walk(tree) if isinstance(n, ast.Constant)]
+        assert all(isinstance(c.value, str) for c in constants)  # the docstring, nothing else
+        assert not [n for n in ast.walk(tree) if isinstance(n, ast.Dict | ast.Assign)]
 
 
-def test_every_node_is_an_installed_executable_with_its_installed_parameter_file(
-    launch_file, ros_workspace
+def test_the_readme_table_of_the_launch_files_is_the_graphs() -> None:
+    """The README's table is `python -m gpfrl_bringup.graphs`'s output."""
+    assert graphs.markdown_table() in (REPO / "README.md").read_text()
+
+
+def _start_graph(ros_process: Any, nodes: tuple[NodeSpec, ...], tmp: Path) -> tuple[str, dict]:
+    """The graph's nodes as `make demo` starts them (khepera_demo.command), in a namespace."""
+    ns = f"/g{uuid.uuid4().hex[:8]}"
+    params_dir = tmp / f"params{ns.replace('/', '-')}"
+    params_dir.mkdir()
+    procs = {}
+    for n in nodes:
+        procs[n.name] = ros_process(*command(n, params_dir), "-r", f"__ns:={ns}", name=n.name)
+    return ns, procs
+
+
+@pytest.mark.parametrize("graph", ["khepera_sim", "khepera_real", *graphs.PLANTS])
+def test_every_node_of_a_graph_starts_with_its_parameters_and_exits_0_on_sigint(
+    graph, node_factory, ros_process, tmp_path, ros_workspace
 ) -> None:
-    _, lf = launch_file
-    assert lf.nodes
-    for node in lf.nodes:
-        package = lf.text(lf.keyword(node, "package"))
-        executable = lf.text(lf.keyword(node, "executable"))
-        path = ros_workspace / package / "lib" / package / executable
-        assert path.is_file() and os.access(path, os.X_OK), path
-        (file_package, file_name), overrides = lf.parameters(node)
-        assert (file_package, file_name) == PARAM_FILES[executable]
-        share = ros_workspace / package / "share" / package / "config" / f"{file_name}.yaml"
-        assert share.read_bytes() == _param_file(file_package, file_name).read_bytes()
-        # every override names a parameter of the node (the file lists exactly those)
-        assert set(overrides) <= set(_file_values(file_package, file_name)), executable
-        for value in overrides.values():
-            if isinstance(value, tuple):
-                assert value[1] in lf.arguments, f"{executable}: undeclared argument {value[1]}"
-    assert lf.used <= set(lf.arguments), "a LaunchConfiguration without its argument"
-
-
-EXPECTED = {
-    "khepera_sim": {
-        "arguments": {"world": "arena", "port_link": "/tmp/khepera3_sim", "rate_hz": "100.0",
-                      "learning": "true", "policy_file": "", "output": "runs/recording",
-                      "record": "true"},
-        "nodes": {
-            "khepera_sim": {"step_on_request": True, "control_period": 0.05,
-                            "world": ("arg", "world", "str"),
-                            "port_link": ("arg", "port_link", "str")},
-            "khepera_driver": {"port": ("arg", "port_link", "str"), "command_timeout": 5.0,
-                               "lockstep": True, "rate_hz": ("arg", "rate_hz", "float")},
-            "gpfrl_node": {"task": "khepera_avoidance", "learning": ("arg", "learning", "bool"),
-                           "policy_file": ("arg", "policy_file", "str")},
-            "mcap_record": {"output": ("arg", "output", "str")},
-        },
-    },
-    "khepera_real": {
-        "arguments": {"port": "/dev/rfcomm0", "max_wheel_speed": "0.05", "learning": "false",
-                      "policy_file": "", "rate_hz": "20.0"},
-        "nodes": {
-            "khepera_driver": {"port": ("arg", "port", "str"),
-                               "max_wheel_speed": ("arg", "max_wheel_speed", "float")},
-            "gpfrl_node": {"task": "khepera_avoidance", "learning": ("arg", "learning", "bool"),
-                           "policy_file": ("arg", "policy_file", "str")},
-            "mcap_record": {"output": ("arg", "output", "str")},
-        },
-    },
-    "cartpole": {"arguments": {"learning": "true"},
-                 "nodes": {"cartpole_sim": {"lockstep": True},
-                           "gpfrl_node": {"task": "cartpole"},
-                           "mcap_record": {"output": ("arg", "output", "str")}}},
-    "dc_motor": {"arguments": {"learning": "true"},
-                 "nodes": {"dc_motor_sim": {"lockstep": True},
-                           "gpfrl_node": {"task": "dc_motor"},
-                           "mcap_record": {"output": ("arg", "output", "str")}}},
-}  # fmt: skip
-
-
-def test_each_launch_file_starts_the_graph_it_is_for(launch_file) -> None:
-    """The nodes, arguments and settings the docs promise (khepera_sim: the graph of
-    `make demo`, gpfrl_bringup.khepera_demo)."""
-    name, lf = launch_file
-    expected = EXPECTED[name]
-    assert lf.arguments.items() >= expected["arguments"].items()
-    executables = {lf.text(lf.keyword(n, "executable")) for n in lf.nodes}
-    assert executables == set(expected["nodes"])
-    for executable, overrides in expected["nodes"].items():
-        _, actual = lf.parameters(lf.node(executable))
-        assert actual.items() >= overrides.items(), executable
-    if "mcap_record" in executables:  # optional, on the `record` argument
-        condition = lf.keyword(lf.node("mcap_record"), "condition")
-        assert ast.unparse(condition) == "IfCondition(LaunchConfiguration('record'))"
-        assert lf.arguments["record"] in ("true", "false")
-
-
-def test_the_simulated_graph_is_the_demos() -> None:
-    """khepera_demo.py starts the same executables with the same fixed settings."""
-    demo = (SRC / "gpfrl_bringup" / "gpfrl_bringup" / "khepera_demo.py").read_text()
-    for text in ('executable("gpfrl_sim", "khepera_sim")', '"step_on_request:=true"',
-                 '"control_period:=0.05"', 'executable("khepera_driver", "khepera_driver")',
-                 '"lockstep:=true"', '"command_timeout:=5.0"', '"task:=khepera_avoidance"',
-                 'executable("gpfrl_bringup", "mcap_record")', "default=100.0"):  # fmt: skip
-        assert text in demo, text
+    """Started with its parameter file and the graph's parameters, each node reports the
+    graph's values for those and the file's for the others."""
+    nodes = _bound(tmp_path)[graph]
+    ns, procs = _start_graph(ros_process, nodes, tmp_path)
+    client = node_factory("param_probe")
+    for n in nodes:
+        declared = _remote_parameters(client, f"{ns}/{n.name}")
+        assert procs[n.name].running(), procs[n.name].output()
+        in_file = _file_values(n.package, n.config)
+        assert set(declared) - BUILTIN == set(in_file), n.name
+        for key, value in {**in_file, **n.parameters}.items():
+            assert _same(declared[key], value), f"{graph}: {n.name}.{key}: {declared[key]!r}"
+    for name, proc in procs.items():
+        assert proc.stop() == 0, name  # SIGINT: exit 0
 
 
 # --- the parameter files --------------------------------------------------------------------
@@ -272,32 +229,15 @@ def _remote_parameters(client_node: Any, node: str) -> dict[str, Any]:
     return out
 
 
-def _overrides(executable: str, tmp: Path) -> dict[str, str]:
-    """What each node needs to start here: no real port, nothing written outside tmp."""
-    return {
-        "khepera_sim": {"port_link": str(tmp / "khepera3_sim")},
-        "khepera_driver": {"port": str(tmp / "absent")},  # stays up, retrying
-        "gpfrl_node": {"policy_file": str(tmp / "policy.npz")},
-        "mcap_record": {"output": str(tmp / "rec")},
-    }.get(executable, {})
-
-
-def _start_all(ros_process: Any, tmp: Path, with_files: bool) -> tuple[str, dict[str, Any]]:
+def _check_every_node_without_files(node_factory, ros_process, tmp_path) -> None:
     ns = f"/p{uuid.uuid4().hex[:8]}"
+    overrides = _test_values(tmp_path)
     procs = {}
     for executable, (package, _, file) in NODES.items():
         args = ["--ros-args", "-r", f"__ns:={ns}"]
-        if with_files:
-            args += ["--params-file", str(INSTALL / package / "share" / package / "config"
-                                          / f"{file}.yaml")]  # fmt: skip
-        for key, value in _overrides(executable, tmp).items():
-            args += ["-p", f"{key}:={value}"]
+        for key in set(overrides) & set(_file_values(package, file)):
+            args += ["-p", f"{key}:={overrides[key]}"]
         procs[executable] = ros_process(INSTALL / package / "lib" / package / executable, *args)
-    return ns, procs
-
-
-def _check_every_node(node_factory, ros_process, tmp_path, with_files: bool) -> None:
-    ns, procs = _start_all(ros_process, tmp_path, with_files)
     client = node_factory("param_probe")
     for executable, (package, node, file) in NODES.items():
         declared = _remote_parameters(client, f"{ns}/{node}")
@@ -305,9 +245,8 @@ def _check_every_node(node_factory, ros_process, tmp_path, with_files: bool) -> 
         in_file = _file_values(package, file)
         # the file names every declared parameter (use_sim_time aside), and no other
         assert set(declared) - BUILTIN == set(in_file), executable
-        overridden = _overrides(executable, tmp_path)
         for key, value in in_file.items():
-            if key not in overridden:  # the file's value is the node's default
+            if key not in overrides:  # the file's value is the node's default
                 assert _same(declared[key], value), f"{executable}: {key}: {declared[key]!r}"
     for executable, proc in procs.items():
         assert proc.stop() == 0, executable  # SIGINT: exit 0
@@ -316,13 +255,7 @@ def _check_every_node(node_factory, ros_process, tmp_path, with_files: bool) -> 
 def test_parameter_files_hold_every_declared_parameter_with_its_default(
     node_factory, ros_process, tmp_path, ros_workspace
 ) -> None:
-    _check_every_node(node_factory, ros_process, tmp_path, with_files=False)
-
-
-def test_every_node_starts_with_its_parameter_file_and_exits_0_on_sigint(
-    node_factory, ros_process, tmp_path, ros_workspace
-) -> None:
-    _check_every_node(node_factory, ros_process, tmp_path, with_files=True)
+    _check_every_node_without_files(node_factory, ros_process, tmp_path)
 
 
 def _tiny_recording(path: Path) -> Path:
@@ -371,40 +304,23 @@ def test_the_player_declares_what_its_file_names_and_plays_with_it(
     assert play.stop() == 0 and "published 1 messages" in play.output(), play.output()
 
 
-@pytest.mark.parametrize("name", ["cartpole", "dc_motor"])
-def test_the_lockstep_launch_graph_learns_and_stops_cleanly(
-    name, node_factory, ros_process, tmp_path, ros_workspace
+@pytest.mark.parametrize("plant", graphs.PLANTS)
+def test_the_lockstep_plant_graph_learns_and_stops_cleanly(
+    plant, node_factory, ros_process, tmp_path, ros_workspace
 ) -> None:
-    """The plant and the learner with the launch file's files and settings (its arguments'
-    defaults): the plant's initial state reaches the learner whenever it subscribes, the pair
-    steps, and SIGINT in the middle of it leaves both with exit code 0 (as `ros2 launch` does
-    on Ctrl-C)."""
+    """The plant graph with its defaults (no recorder): the plant's initial state reaches the
+    learner whenever it subscribes, the pair steps, and SIGINT in the middle of it leaves both
+    with exit code 0 (as `ros2 launch` does on Ctrl-C) and the policy saved."""
     from std_msgs.msg import UInt64
 
-    lf = LaunchFile(LAUNCH / f"{name}.launch.py")
-    ns = f"/g{uuid.uuid4().hex[:8]}"
-    procs = []
-    for node in lf.nodes:
-        executable = lf.text(lf.keyword(node, "executable"))
-        if executable == "mcap_record":  # record:=false by default
-            continue
-        package = lf.text(lf.keyword(node, "package"))
-        (file_package, file), overrides = lf.parameters(node)
-        config = INSTALL / file_package / "share" / file_package / "config" / f"{file}.yaml"
-        args = ["--ros-args", "-r", f"__ns:={ns}", "--params-file", str(config)]
-        for key, value in overrides.items():
-            if isinstance(value, tuple):
-                value = lf.arguments[value[1]]
-            if key == "policy_file":
-                value = str(tmp_path / "policy.npz")
-            if value != "":
-                args += ["-p", f"{key}:={str(value).lower() if isinstance(value, bool) else value}"]
-        procs.append(ros_process(INSTALL / package / "lib" / package / executable, *args))
+    nodes = graphs.plant().resolve(plant=plant, policy_file=str(tmp_path / "policy.npz"))
+    assert [n.executable for n in nodes] == ["gpfrl_node", f"{plant}_sim"]
+    ns, procs = _start_graph(ros_process, nodes, tmp_path)
     steps: list[int] = []
     probe = node_factory("step_probe", namespace=ns)
     probe.create_subscription(UInt64, "gpfrl/step", lambda m: steps.append(m.data), 100)
     wait_for(lambda: steps and steps[-1] >= 200, timeout=30.0, what="200 learning steps")
-    for proc in procs:  # while they are busy
+    for proc in procs.values():  # while they are busy
         assert proc.stop() == 0
     from gpfrl_core import GPFRL
 

@@ -13,7 +13,6 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
-        (f"share/{PACKAGE}/worlds", glob("worlds/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -1,20 +1,33 @@
-"""The main job: the whole Khepera graph in one command, learning in the simulator.
+"""The main job: a whole graph of :mod:`gpfrl_bringup.graphs` in one command, learning.
 
 ``python -m gpfrl_bringup.khepera_demo`` (what ``make demo`` runs, inside ``tools/isolated``)
-starts the simulated Khepera III (``khepera_sim``, serial over a pseudo-terminal, advancing one
-control period per sensor request), the real driver (``khepera_driver`` on the simulator's
-port, in lock-step with the learner, so that a run depends on its seed only), the learning
-node (``gpfrl_node``) and the recorder (``mcap_record``); watches the
-ground truth (``sim/pose``, ``sim/collisions``) and the learner's reward for ``--minutes``
-simulated minutes with a progress line; stops everything (SIGINT, so the policy and the
-recording are finished) and leaves under ``--out`` (default ``runs/khepera-<time>``):
+starts the nodes of a graph, each with its parameter file and the graph's parameters (the
+commands ``ros2 run`` would run), watches the run with a progress line, stops everything
+(SIGINT, so the policy and the recording are finished) and leaves under ``--out`` (default
+``runs/<task>-<time>``) ``recording/*.mcap`` (the topics of the run), ``policy.npz`` (the
+learned policy), ``params/`` and ``logs/`` (each node's parameters and output), a PNG and
+``summary.json`` (the figures below and the parameters).
 
-* ``recording/*.mcap``, the topics of the run;
-* ``policy.npz``, the learned policy;
-* ``khepera_demo.png``, collisions per simulated minute and the reward over time;
-* ``summary.json``: ``sim_seconds``, ``collisions_first_minute``, ``collisions_last_minute``,
-  ``collisions_per_minute``, ``distance_m``, ``forward_m`` (distance along the heading: rocking
-  back and forth makes none), ``distance_per_minute`` and the parameters.
+``--task khepera`` (the default): the simulated Khepera graph (``khepera_sim.launch.py``): the
+simulated Khepera III (``khepera_sim``, serial over a pseudo-terminal, advancing one control
+period per sensor request), the real driver (``khepera_driver`` on the simulator's port, in
+lock-step with the learner, so that a run depends on its seed only), the learning node
+(``gpfrl_node``) and the recorder (``mcap_record``), for ``--minutes`` simulated minutes of the
+ground truth (``sim/pose``, ``sim/collisions``). ``khepera_demo.png``: collisions per simulated
+minute and the reward over time. ``summary.json``: ``sim_seconds``,
+``collisions_first_minute``, ``collisions_last_minute``, ``collisions_per_minute``,
+``distance_m``, ``forward_m`` (distance along the heading: rocking back and forth makes none),
+``distance_per_minute``.
+
+``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
+lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
+(learned) or ``--max-steps`` steps have passed. ``<task>_demo.png``: the steps of each trial
+(and for the motor the angle and the reference over the last levels). ``summary.json``:
+``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the trial that
+lasted ``balance_steps``, counted) and, for the motor, from the recorded ``dc_motor/state``
+and ``dc_motor/reference``: ``steady_state_error_deg`` (mean |reference - angle| over the last
+0.5 s of each level) and ``overshoot_deg`` (the largest excursion past a new level), over the
+last ``--levels`` complete levels after a reference inversion.
 """
 
 from __future__ import annotations
@@ -29,11 +42,18 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ament_index_python.packages import get_package_prefix
+import yaml
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+from gpfrl_bringup import graphs
+from gpfrl_bringup.graphs import NodeSpec
+
+TASKS = ("khepera", *graphs.PLANTS)
 
 
 def executable(package: str, name: str) -> str:
@@ -42,6 +62,18 @@ def executable(package: str, name: str) -> str:
     if not path.exists():
         raise FileNotFoundError(f"{path} is missing: build the workspace (make build)")
     return str(path)
+
+
+def command(spec: NodeSpec, params_dir: Path) -> list[str]:
+    """What ``ros2 run`` / ``ros2 launch`` start for ``spec``: the executable with its installed
+    parameter file, then a file of the graph's parameters (``params_dir/<node>.yaml``: YAML keeps
+    each value's type, "" and "true" included), then the remappings."""
+    config = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.config}.yaml"
+    own = params_dir / f"{spec.name}.yaml"
+    own.write_text(yaml.safe_dump({"/**": {"ros__parameters": dict(spec.parameters)}}))
+    remaps = [w for a, b in spec.remappings for w in ("-r", f"{a}:={b}")]
+    return [executable(spec.package, spec.executable), "--ros-args", "--params-file",
+            str(config), "--params-file", str(own), *remaps]  # fmt: skip
 
 
 @dataclass
@@ -133,58 +165,131 @@ def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
-def monitor(w: Watch, minutes: float, stop_event: threading.Event,
-            procs: dict[str, subprocess.Popen[bytes]]) -> None:  # fmt: skip
-    """Spin a monitor node until ``minutes`` simulated minutes have passed."""
+@dataclass
+class PlantWatch:
+    """Learning steps and trials of a plant run, from ``gpfrl/step`` and ``gpfrl/trial``."""
+
+    step: int = 0
+    trial_starts: list[int] = field(default_factory=lambda: [0])  # step each trial began at
+
+    @property
+    def trial_steps(self) -> list[int]:
+        """The steps of each trial (the last one still running)."""
+        ends = [*self.trial_starts[1:], self.step]
+        return [b - a for a, b in zip(self.trial_starts, ends, strict=True)]
+
+
+def plant_summary(w: PlantWatch, balance: int) -> dict[str, Any]:
+    lengths = w.trial_steps
+    learned = [i for i, n in enumerate(lengths, 1) if n >= balance]
+    return {
+        "steps": w.step,
+        "trials": len(lengths),
+        "trial_steps": lengths,
+        "balance_steps": balance,
+        "learned": bool(learned),
+        "trials_to_learn": learned[0] if learned else None,
+    }
+
+
+def motor_figures(recording: Path, levels: int) -> dict[str, Any]:
+    """Steady-state error and overshoot of the recorded angle (``dc_motor/state``) against the
+    recorded reference (``dc_motor/reference``, published just before each state), over the
+    last ``levels`` complete levels that follow an inversion of the reference."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    from gpfrl_bringup.mcap_io import read_messages, recording_files
+
+    samples: list[tuple[float, float, float]] = []  # t, angle, reference (deg)
+    ref: float | None = None
+    for path in recording_files(recording):
+        with path.open("rb") as f:
+            for channel, _, message in read_messages(f):
+                if channel.topic == "/dc_motor/reference":
+                    ref = math.degrees(deserialize_message(message.data, Float64).data)
+                elif channel.topic == "/dc_motor/state" and ref is not None:
+                    s = deserialize_message(message.data, JointState)
+                    t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+                    samples.append((t, math.degrees(s.position[0]), ref))
+    # levels: runs of one reference; complete when another follows
+    runs = [list(g) for _, g in itertools.groupby(samples, key=lambda x: x[2])]
+    per_level = []
+    for before, level, _ in zip(runs, runs[1:], runs[2:], strict=False):
+        t0, end, target = level[0][0], level[-1][0], level[0][2]
+        rising = target > before[0][2]
+        late = [abs(a - r) for t, a, r in level if t >= end - 0.5]
+        past = [(a - r) if rising else (r - a) for _, a, r in level]
+        per_level.append({"start_s": round(t0, 4), "reference_deg": target,
+                          "steady_state_error_deg": sum(late) / len(late),
+                          "overshoot_deg": max(0.0, *past)})  # fmt: skip
+    last = per_level[-levels:]
+    return {
+        "levels_complete": len(per_level),
+        "levels_used": len(last),
+        "steady_state_error_deg": (sum(x["steady_state_error_deg"] for x in last) / len(last)
+                                   if last else None),
+        "overshoot_deg": max(x["overshoot_deg"] for x in last) if last else None,
+        "per_level": per_level,
+        "_samples": samples,
+    }  # fmt: skip
+
+
+def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = 2 if samples else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(7, 2.8 * rows + 0.5), squeeze=False)
+    a = axes[0][0]
+    lengths = summary["trial_steps"]
+    a.bar(range(1, len(lengths) + 1), lengths, color="tab:blue")
+    a.axhline(summary["balance_steps"], color="tab:green", ls="--", lw=1, label="learned")
+    a.set_xlabel("trial")
+    a.set_ylabel("learning steps")
+    a.set_yscale("log")
+    a.legend(fontsize=8)
+    a.set_title(f"{task} over topics: {summary['trials']} trials, {summary['steps']} steps")
+    if samples:
+        b = axes[1][0]
+        t0 = samples[-1][0] - 6.0  # the last few levels
+        tail = [s for s in samples if s[0] >= t0]
+        b.plot([s[0] for s in tail], [s[2] for s in tail], color="tab:gray", label="reference")
+        b.plot([s[0] for s in tail], [s[1] for s in tail], color="tab:red", label="angle")
+        b.set_xlabel("plant time (s)")
+        b.set_ylabel("deg")
+        b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def watch_graph(subscribe: Callable[[Any], None], done: Callable[[], bool],
+                progress: Callable[[], str], stop_event: threading.Event,
+                procs: dict[str, subprocess.Popen[bytes]]) -> None:  # fmt: skip
+    """Spin a monitor node (``subscribe`` gives it its subscriptions) until ``done()``."""
     import rclpy
-    from geometry_msgs.msg import PoseStamped
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import Float64MultiArray, UInt32
+    from rclpy.executors import SingleThreadedExecutor
 
     rclpy.init(args=[])
     node = rclpy.create_node("khepera_demo_monitor")
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-
-    def on_pose(msg: PoseStamped) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        q = msg.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        w.sim_time = t
-        w.poses.append((t, msg.pose.position.x, msg.pose.position.y, yaw))
-
-    def on_collisions(msg: UInt32) -> None:
-        for _ in range(int(msg.data) - w.collisions):
-            w.collision_times.append(w.sim_time)
-        w.collisions = int(msg.data)
-
-    def on_reward(msg: Float64MultiArray) -> None:
-        if msg.data:
-            w.rewards.append((w.sim_time, sum(msg.data) / len(msg.data)))
-
-    node.create_subscription(PoseStamped, "sim/pose", on_pose, 1000)
-    node.create_subscription(UInt32, "sim/collisions", on_collisions, latched)
-    node.create_subscription(Float64MultiArray, "gpfrl/reward", on_reward, 1000)
-    from rclpy.executors import SingleThreadedExecutor
-
+    subscribe(node)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()  # every callback, as fast as they come; the loop below only watches
-    goal = minutes * 60.0
     t0 = time.monotonic()
     try:
-        while not stop_event.is_set() and w.sim_time < goal:
+        while not stop_event.is_set() and not done():
             time.sleep(0.5)
             dead = [n for n, p in procs.items() if p.poll() is not None]
             if dead:
                 print(f"\nkhepera_demo: {', '.join(dead)} exited early", file=sys.stderr)
                 break
-            wall = time.monotonic() - t0
-            speed = w.sim_time / wall if wall > 0 else 0.0
-            line = (f"\r  simulated {w.sim_time:6.1f}/{goal:.0f} s ({speed:4.1f}x real time), "
-                    f"{w.collisions} collisions")  # fmt: skip
-            sys.stdout.write(line.ljust(72))
+            sys.stdout.write(f"\r  {progress()} ({time.monotonic() - t0:.0f} s)".ljust(72))
             sys.stdout.flush()
         print()
     finally:
@@ -193,85 +298,205 @@ def monitor(w: Watch, minutes: float, stop_event: threading.Event,
         rclpy.try_shutdown()
 
 
-def main(argv: list[str] | None = None) -> int:
+def khepera_subscriptions(w: Watch) -> Callable[[Any], None]:
+    """The ground truth of the simulator and the learner's reward, into ``w``."""
+
+    def subscribe(node: Any) -> None:
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Float64MultiArray, UInt32
+
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+
+        def on_pose(msg: PoseStamped) -> None:
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            q = msg.pose.orientation
+            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+            w.sim_time = t
+            w.poses.append((t, msg.pose.position.x, msg.pose.position.y, yaw))
+
+        def on_collisions(msg: UInt32) -> None:
+            for _ in range(int(msg.data) - w.collisions):
+                w.collision_times.append(w.sim_time)
+            w.collisions = int(msg.data)
+
+        def on_reward(msg: Float64MultiArray) -> None:
+            if msg.data:
+                w.rewards.append((w.sim_time, sum(msg.data) / len(msg.data)))
+
+        node.create_subscription(PoseStamped, "sim/pose", on_pose, 1000)
+        node.create_subscription(UInt32, "sim/collisions", on_collisions, latched)
+        node.create_subscription(Float64MultiArray, "gpfrl/reward", on_reward, 1000)
+
+    return subscribe
+
+
+def plant_subscriptions(w: PlantWatch) -> Callable[[Any], None]:
+    """The learner's step and trial counters, into ``w``."""
+
+    def subscribe(node: Any) -> None:
+        from std_msgs.msg import UInt64
+
+        def on_step(msg: UInt64) -> None:
+            w.step = max(w.step, int(msg.data))
+
+        def on_trial(msg: UInt64) -> None:
+            while len(w.trial_starts) <= int(msg.data):
+                w.trial_starts.append(w.step)
+
+        node.create_subscription(UInt64, "gpfrl/step", on_step, 1000)
+        node.create_subscription(UInt64, "gpfrl/trial", on_trial, 1000)
+
+    return subscribe
+
+
+def parse(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="khepera_demo", description=__doc__.splitlines()[0])
-    p.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
-    p.add_argument("--world", default="arena", help="world name or file (arena)")
+    p.add_argument(
+        "--task",
+        choices=TASKS,
+        default="khepera",
+        help="khepera (the simulated robot), cartpole or dc_motor (khepera)",
+    )
     p.add_argument("--seed", type=int, default=0, help="simulator and learner seed (0)")
-    p.add_argument("--config", default="", help="task file of the learner (the shipped one)")
-    p.add_argument("--rate", type=float, default=100.0,
-                   help="driver cycles per wall second; each advances 50 simulated ms (100)")
-    p.add_argument("--out", type=Path, default=None, help="results folder (runs/khepera-<time>)")
+    p.add_argument("--out", type=Path, default=None, help="results folder (runs/<task>-<time>)")
     p.add_argument("--no-record", action="store_true", help="do not record to MCAP")
-    args = p.parse_args(argv)
-    if args.minutes <= 0 or args.rate <= 0:
-        p.error("--minutes and --rate must be > 0")
-    out = args.out or Path("runs") / time.strftime("khepera-%Y%m%d-%H%M%S")
+    k = p.add_argument_group("khepera")
+    k.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
+    k.add_argument("--world", default="arena", help="world name or file (arena)")
+    k.add_argument("--config", default="", help="task file of the learner (the shipped one)")
+    k.add_argument(
+        "--rate",
+        type=float,
+        default=100.0,
+        help="driver cycles per wall second; each advances 50 simulated ms (100)",
+    )
+    plant = p.add_argument_group("cartpole, dc_motor")
+    plant.add_argument(
+        "--balance",
+        type=int,
+        default=0,
+        help="learned: a trial of this many "
+        "steps (cartpole 10000; dc_motor 15000, one reference level)",
+    )
+    plant.add_argument(
+        "--max-steps",
+        type=int,
+        default=0,
+        help="stop after this many learning steps (cartpole 100000; dc_motor 60000)",
+    )
+    plant.add_argument(
+        "--levels",
+        type=int,
+        default=2,
+        help="dc_motor: reference levels the figures are taken over (2)",
+    )
+    args = p.parse_args(argv)  # fmt: skip
+    if args.minutes <= 0 or args.rate <= 0 or min(args.balance, args.max_steps) < 0:
+        p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
+    if args.levels < 1:
+        p.error("--levels must be >= 1")
+    if args.task != "khepera":
+        args.balance = args.balance or {"cartpole": 10_000, "dc_motor": 15_000}[args.task]
+        args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 60_000}[args.task]
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    out = args.out or Path("runs") / time.strftime(f"{args.task}-%Y%m%d-%H%M%S")
     out.mkdir(parents=True, exist_ok=True)
     link = out.resolve() / "khepera3.pty"
     policy = out.resolve() / "policy.npz"
     if policy.exists():
         policy.unlink()  # a demo learns from scratch
-    params = {"minutes": args.minutes, "world": args.world, "seed": args.seed,
-              "config": args.config or "(shipped)", "driver_rate_hz": args.rate,
-              "control_period_s": 0.05, "out": str(out)}  # fmt: skip
+    record = {"record": not args.no_record, "output": str(out.resolve() / "recording")}
+    if args.task == "khepera":
+        nodes = graphs.khepera_sim().resolve(
+            world=args.world, port_link=str(link), seed=args.seed, rate_hz=args.rate,
+            policy_file=str(policy), config=args.config, **record)  # fmt: skip
+        params = {"minutes": args.minutes, "world": args.world, "seed": args.seed,
+                  "config": args.config or "(shipped)", "driver_rate_hz": args.rate,
+                  "control_period_s": 0.05, "out": str(out)}  # fmt: skip
+    else:
+        nodes = graphs.plant().resolve(plant=args.task, policy_file=str(policy), seed=args.seed,
+                                       **record)  # fmt: skip
+        params = {"task": args.task, "seed": args.seed, "balance_steps": args.balance,
+                  "max_steps": args.max_steps, "out": str(out)}  # fmt: skip
     print("khepera_demo: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    logs = out / "logs"
+    logs, params_dir = out / "logs", out / "params"
     logs.mkdir(exist_ok=True)
-    ros = ["--ros-args", "-p"]
-    commands = {
-        "khepera_sim": [executable("gpfrl_sim", "khepera_sim"), *ros, f"world:={args.world}",
-                        "-p", f"port_link:={link}", "-p", "step_on_request:=true",
-                        "-p", "control_period:=0.05", "-p", f"seed:={args.seed}"],
-        "gpfrl_node": [executable("gpfrl_core", "gpfrl_node"), *ros, "task:=khepera_avoidance",
-                       "-p", f"policy_file:={policy}", "-p", f"seed:={args.seed}",
-                       "-p", "save_period:=30.0"]
-                      + (["-p", f"config:={args.config}"] if args.config else []),
-        "khepera_driver": [executable("khepera_driver", "khepera_driver"), *ros,
-                           f"port:={link}", "-p", f"rate_hz:={args.rate}",
-                           "-p", "lockstep:=true", "-p", "command_timeout:=5.0"],
-    }  # fmt: skip
-    if not args.no_record:
-        commands["mcap_record"] = [executable("gpfrl_bringup", "mcap_record"), *ros,
-                                   f"output:={out.resolve() / 'recording'}"]  # fmt: skip
+    params_dir.mkdir(exist_ok=True)
+    commands = {n.name: command(n, params_dir) for n in nodes}
     procs: dict[str, subprocess.Popen[bytes]] = {}
-    watch = Watch()
+    watch, plant_watch = Watch(), PlantWatch()
     stop_event = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop_event.set())
     code = 0
     try:
-        for name in ("mcap_record", "gpfrl_node", "khepera_sim"):
-            if name in commands:
-                procs[name] = start(commands[name], logs / f"{name}.log", env)
-        deadline = time.monotonic() + 60.0
-        while not link.exists():  # the simulator is up (its kernels compiled or cached)
-            if time.monotonic() > deadline or procs["khepera_sim"].poll() is not None:
-                log = logs / "khepera_sim.log"
-                raise RuntimeError(f"khepera_sim did not open its port: see {log}")
-            time.sleep(0.1)
-        driver_log = logs / "khepera_driver.log"
-        procs["khepera_driver"] = start(commands["khepera_driver"], driver_log, env)
-        monitor(watch, args.minutes, stop_event, procs)
+        for name in commands:  # in the graph's order
+            if name == "khepera_driver":  # once the simulator is up (its kernels compiled)
+                deadline = time.monotonic() + 60.0
+                while not link.exists():
+                    if time.monotonic() > deadline or procs["khepera_sim"].poll() is not None:
+                        log = logs / "khepera_sim.log"
+                        raise RuntimeError(f"khepera_sim did not open its port: see {log}")
+                    time.sleep(0.1)
+            procs[name] = start(commands[name], logs / f"{name}.log", env)
+        if args.task == "khepera":
+            goal = args.minutes * 60.0
+            watch_graph(khepera_subscriptions(watch), lambda: watch.sim_time >= goal,
+                        lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
+                        f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
+        else:
+            pw = plant_watch
+            watch_graph(plant_subscriptions(pw),
+                        lambda: pw.step >= args.max_steps or pw.trial_steps[-1] >= args.balance,
+                        lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trial_starts)}",
+                        stop_event, procs)  # fmt: skip
     except KeyboardInterrupt:
         print("\nkhepera_demo: interrupted; stopping the graph", file=sys.stderr)
     except (RuntimeError, FileNotFoundError) as exc:
         print(f"khepera_demo: {exc}", file=sys.stderr)
         code = 1
-    finally:
-        for name in ("khepera_driver", "gpfrl_node", "khepera_sim", "mcap_record"):
+    finally:  # the reverse of the start, the recorder last (it records the others' last words)
+        order = [n for n in reversed(procs) if n != "mcap_recorder"] + ["mcap_recorder"]
+        for name in order:
             if name in procs:
                 rc = stop(procs[name], name)
                 if rc not in (0, -signal.SIGINT):
                     print(f"khepera_demo: {name} exited with {rc} (see {logs / (name + '.log')})",
                           file=sys.stderr)  # fmt: skip
                     code = code or 1
-    summary = {**summarise(watch, args.minutes), "parameters": params}
+    if args.task == "khepera":
+        summary = {**summarise(watch, args.minutes), "parameters": params}
+        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        plot(watch, summary, out / "khepera_demo.png")
+        print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
+              f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
+              f"{summary['forward_m']} m forward; results in {out}")  # fmt: skip
+        return code
+    summary = {"task": args.task, **plant_summary(plant_watch, args.balance)}
+    samples: list[Any] = []
+    if args.task == "dc_motor" and not args.no_record:
+        figures = motor_figures(out / "recording", args.levels)
+        samples = figures.pop("_samples")
+        summary.update(figures)
+    summary["parameters"] = params
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    plot(watch, summary, out / "khepera_demo.png")
-    print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
-          f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
-          f"{summary['forward_m']} m forward; results in {out}")  # fmt: skip
+    plot_plant(args.task, summary, samples, out / f"{args.task}_demo.png")
+    learned = f"learned in trial {summary['trials_to_learn']}" if summary["learned"] else (
+        "not learned")  # fmt: skip
+    extra = ""
+    if summary.get("steady_state_error_deg") is not None:
+        extra = (
+            f"; steady-state error {summary['steady_state_error_deg']:.4f} deg, "
+            f"overshoot {summary['overshoot_deg']:.3f} deg"
+        )
+    print(f"khepera_demo: {args.task}: {summary['steps']} steps, {summary['trials']} trials, "
+          f"{learned}{extra}; results in {out}")  # fmt: skip
     return code
 
 

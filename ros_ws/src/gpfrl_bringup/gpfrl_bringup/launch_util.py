@@ -1,19 +1,58 @@
-"""What the launch files share (imported by them on a ROS 2 install: ``launch`` and
-``launch_ros`` are not on PyPI)."""
+"""A graph of :mod:`gpfrl_bringup.graphs` as a launch description (imported by the launch files
+on a ROS 2 install: ``launch`` and ``launch_ros`` are not on PyPI)."""
 
 from __future__ import annotations
 
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
+from launch.substitution import Substitution
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
-
-def config(package: str, name: str) -> PathJoinSubstitution:
-    """The installed parameter file ``share/<package>/config/<name>.yaml``."""
-    return PathJoinSubstitution([FindPackageShare(package), "config", f"{name}.yaml"])
+from gpfrl_bringup.graphs import Graph, NodeSpec, Ref, Value, launch_text, parts
 
 
-def arg(name: str, value_type: type) -> ParameterValue:
-    """Launch argument ``name`` as a parameter value of ``value_type`` (so that "" stays a
-    string and "true" a bool, whatever YAML would make of them)."""
-    return ParameterValue(LaunchConfiguration(name), value_type=value_type)
+def substitutions(text: str) -> list[str | Substitution]:
+    """A graph string: its literal pieces as text, its ``{argument}`` as LaunchConfiguration."""
+    pieces = [LaunchConfiguration(p.name) if isinstance(p, Ref) else p for p in parts(text)]
+    return pieces or [""]
+
+
+def parameter(graph: Graph, value: Value) -> Value | ParameterValue:
+    """A node parameter: a constant as it is; ``"{name}"`` alone the argument's value with the
+    argument's type (so that "" stays a string and "true" a bool, whatever YAML would make of
+    them); other text with arguments in it, a string."""
+    pieces = parts(value) if isinstance(value, str) else []
+    if not any(isinstance(p, Ref) for p in pieces):
+        return value
+    kind = graph.argument(pieces[0].name).type if len(pieces) == 1 else str
+    return ParameterValue([LaunchConfiguration(p.name) if isinstance(p, Ref) else p
+                           for p in pieces], value_type=kind)  # fmt: skip
+
+
+def node(graph: Graph, spec: NodeSpec) -> Node:
+    """``spec`` as a launch_ros Node: its parameter file
+    (``share/<package>/config/<config>.yaml``) first, then the graph's parameters."""
+    config = [FindPackageShare(spec.package), "/config/", *substitutions(spec.config), ".yaml"]
+    return Node(
+        package=spec.package,
+        executable=substitutions(spec.executable),
+        name=substitutions(spec.name),
+        output="screen",
+        parameters=[config, {k: parameter(graph, v) for k, v in spec.parameters.items()}],
+        remappings=[(substitutions(a), substitutions(b)) for a, b in spec.remappings],
+        condition=IfCondition(LaunchConfiguration(spec.when)) if spec.when else None,
+    )
+
+
+def launch_description(graph: Graph) -> LaunchDescription:
+    """Every argument of ``graph`` declared, then its nodes in order."""
+    arguments = [
+        DeclareLaunchArgument(a.name, default_value=substitutions(launch_text(a.default)),
+                              description=a.description, choices=list(a.choices) or None)
+        for a in graph.arguments
+    ]  # fmt: skip
+    return LaunchDescription([*arguments, *(node(graph, n) for n in graph.nodes)])

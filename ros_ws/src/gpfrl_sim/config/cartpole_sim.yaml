@@ -8,7 +8,7 @@
 /**:
   ros__parameters:
     # true: every command received advances the plant exactly one step and publishes one state
-    # (learning over topics as fast as the controller goes; cartpole.launch.py sets it);
+    # (learning over topics as fast as the controller goes; plant.launch.py sets it);
     # false: real time, at real_time_factor, holding the last command.
     lockstep: false
     # Simulated seconds per wall second in real-time mode. > 0.

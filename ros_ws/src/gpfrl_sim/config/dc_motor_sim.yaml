@@ -9,7 +9,7 @@
 /**:
   ros__parameters:
     # true: every command received advances the plant exactly one step (control_every Euler
-    # steps) and publishes one state (dc_motor.launch.py sets it); false: real time.
+    # steps) and publishes one state (plant.launch.py sets it); false: real time.
     lockstep: false
     # Simulated seconds per wall second in real-time mode. > 0.
     real_time_factor: 1.0

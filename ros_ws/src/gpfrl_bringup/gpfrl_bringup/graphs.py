@@ -1,0 +1,316 @@
+"""Every node graph of the project, once, as data (no ROS import): the launch files, ``make demo``
+and the tests are built from these.
+
+A :class:`Graph` has arguments (a launch file's ``name:=value``, the demo's options) and nodes
+(:class:`NodeSpec`: package, executable, node name, parameter file, parameters, remappings). A
+string may name arguments in braces: ``"{seed}"`` alone is the argument's value with its type,
+``"runs/{plant}"`` is text. :meth:`Graph.resolve` gives the nodes with every value filled in (the
+pip path starts those); :mod:`gpfrl_bringup.launch_util` turns the same braces into launch
+substitutions. Each node also loads its parameter file ``share/<package>/config/<config>.yaml``
+first, so only what a graph changes is written here.
+
+    python -m gpfrl_bringup.graphs     # the README's table of the launch files
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+
+Value = bool | int | float | str
+_FIELD = re.compile(r"\{(\w+)\}")
+
+
+def _frozen(mapping: Mapping[str, Value]) -> Mapping[str, Value]:
+    return MappingProxyType(dict(mapping))
+
+
+@dataclass(frozen=True)
+class Arg:
+    """A graph argument: its default fixes its type (a bool, int, float or str)."""
+
+    name: str
+    default: Value
+    description: str
+    choices: tuple[str, ...] = ()
+
+    @property
+    def type(self) -> type:
+        return type(self.default)
+
+    def check(self, value: object) -> Value:
+        """``value`` as this argument's type: an int is fine for a float, nothing else mixes."""
+        kind = self.type
+        if kind is float and type(value) is int:
+            value = float(value)
+        if type(value) is not kind:
+            raise ValueError(f"argument '{self.name}': must be a {kind.__name__}, got {value!r}")
+        if self.choices and value not in self.choices:
+            raise ValueError(f"argument '{self.name}': must be one of {', '.join(self.choices)}, "
+                             f"got {value!r}")  # fmt: skip
+        return value
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node: ``package``'s ``executable`` as node ``name``, loading the parameter file
+    ``config`` (the executable's name when empty), then ``parameters``; started only when the
+    bool argument ``when`` is true (none: always)."""
+
+    package: str
+    executable: str
+    name: str
+    parameters: Mapping[str, Value] = field(default_factory=dict)
+    remappings: tuple[tuple[str, str], ...] = ()
+    config: str = ""
+    when: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parameters", _frozen(self.parameters))
+        if not self.config:
+            object.__setattr__(self, "config", self.executable)
+
+
+@dataclass(frozen=True)
+class Graph:
+    """The nodes a launch file starts (in this order) and the arguments they read."""
+
+    name: str
+    summary: str
+    arguments: tuple[Arg, ...]
+    nodes: tuple[NodeSpec, ...]
+
+    def __post_init__(self) -> None:
+        names = [a.name for a in self.arguments]
+        if len(set(names)) != len(names):
+            raise ValueError(f"graph {self.name}: an argument twice")
+        for text in self.texts():
+            if set(fields(text)) - set(names):
+                raise ValueError(f"graph {self.name}: {text!r} names no argument of it")
+        for n in self.nodes:
+            if n.when and type(self.argument(n.when).default) is not bool:
+                raise ValueError(f"graph {self.name}: {n.name} starts on a bool argument")
+
+    def texts(self) -> list[str]:
+        """Every string of the graph that may name arguments."""
+        out = [a.default for a in self.arguments if isinstance(a.default, str)]
+        for n in self.nodes:
+            out += [n.executable, n.name, n.config, *(v for pair in n.remappings for v in pair)]
+            out += [v for v in n.parameters.values() if isinstance(v, str)]
+        return out
+
+    def argument(self, name: str) -> Arg:
+        (arg,) = [a for a in self.arguments if a.name == name]
+        return arg
+
+    def values(self, **overrides: Value) -> dict[str, Value]:
+        """Every argument's value: ``overrides`` (checked against its type and choices) or the
+        default (whose braces name earlier arguments)."""
+        unknown = set(overrides) - {a.name for a in self.arguments}
+        if unknown:
+            raise ValueError(f"{self.name}: no argument {', '.join(sorted(unknown))}")
+        values: dict[str, Value] = {}
+        for a in self.arguments:
+            if a.name in overrides:
+                values[a.name] = a.check(overrides[a.name])
+            else:
+                values[a.name] = a.check(fill(a.default, values))
+        return values
+
+    def resolve(self, **overrides: Value) -> tuple[NodeSpec, ...]:
+        """The nodes that start with these argument values, every brace filled in."""
+        values = self.values(**overrides)
+        out = []
+        for n in self.nodes:
+            if n.when and not values[n.when]:
+                continue
+            out.append(replace(
+                n, executable=str(fill(n.executable, values)), name=str(fill(n.name, values)),
+                config=str(fill(n.config, values)), when="",
+                parameters={k: fill(v, values) for k, v in n.parameters.items()},
+                remappings=tuple((str(fill(a, values)), str(fill(b, values)))
+                                 for a, b in n.remappings),
+            ))  # fmt: skip
+        return tuple(out)
+
+
+def fields(text: Value) -> list[str]:
+    """The arguments a string names in braces."""
+    return _FIELD.findall(text) if isinstance(text, str) else []
+
+
+@dataclass(frozen=True)
+class Ref:
+    """The value of the argument ``name``, in :func:`parts`."""
+
+    name: str
+
+
+def parts(text: str) -> list[str | Ref]:
+    """``text`` split into literal pieces and argument references, in order: what a launch file
+    turns into text and ``LaunchConfiguration`` substitutions."""
+    pieces = _FIELD.split(text)  # literal, name, literal, name, ..., literal
+    return [Ref(p) if i % 2 else p for i, p in enumerate(pieces) if p or i % 2]
+
+
+def fill(value: Value, values: Mapping[str, Value]) -> Value:
+    """``value`` with its braces filled in: ``"{x}"`` alone is x's value as it is."""
+    if not isinstance(value, str) or not fields(value):
+        return value
+    match = _FIELD.fullmatch(value)
+    if match:
+        return values[match.group(1)]
+    return _FIELD.sub(lambda m: launch_text(values[m.group(1)]), value)
+
+
+def launch_text(value: Value) -> str:
+    """A value as a launch argument writes it (``true``, ``0.05``, ``arena``)."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+# --- the graphs ------------------------------------------------------------------------------
+
+TASK = "khepera_avoidance"  # the learner's task on the robot and in the simulator
+PLANTS = ("cartpole", "dc_motor")
+
+
+def _learning(default: bool) -> Arg:
+    return Arg("learning", default, "true: learn; false: only exploit the policy")
+
+
+def _policy_file(task: str) -> Arg:
+    return Arg("policy_file", "", f"policy (.npz) loaded if it exists and saved; empty: "
+               f"$ROS_HOME/gpfrl/{task}_policy.npz")  # fmt: skip
+
+
+def _record(default: bool, output: str) -> tuple[Arg, Arg]:
+    return (Arg("record", default, "record every topic to MCAP (true/false)"),
+            Arg("output", output, "folder of the MCAP recording"))  # fmt: skip
+
+
+RECORDER = NodeSpec("gpfrl_bringup", "mcap_record", "mcap_recorder",
+                    {"output": "{output}"}, when="record")  # fmt: skip
+
+
+def khepera_sim() -> Graph:
+    """The Khepera graph in the simulator (``make demo``'s): the simulated robot behind a
+    pseudo-terminal, advancing one control period per sensor request; the real driver on it in
+    lock-step with the learner (each reading waits for its command, so a run depends on its seed
+    only); the learner; the recorder."""
+    return Graph(
+        name="khepera_sim",
+        summary="the graph of `make demo`",
+        arguments=(
+            Arg("world", "arena", "world: arena, empty, corridor or a YAML file"),
+            Arg("port_link", "/tmp/khepera3_sim", "symlink to the simulator's pseudo-terminal"),
+            Arg("seed", 0, "seed of the simulator and of the learner"),
+            Arg("rate_hz", 100.0, "driver cycles per wall second; each advances 0.05 simulated "
+                "s (100: 5x real time at most)"),
+            _learning(True),
+            _policy_file(TASK),
+            Arg("config", "", "task file of the learner; empty: the shipped one"),
+            *_record(True, "runs/recording"),
+        ),
+        nodes=(
+            RECORDER,
+            NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
+                "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}",
+                "config": "{config}", "seed": "{seed}"}),
+            NodeSpec("gpfrl_sim", "khepera_sim", "khepera_sim", {
+                "world": "{world}", "port_link": "{port_link}", "seed": "{seed}",
+                "step_on_request": True, "control_period": 0.05}),
+            # command_timeout: in lock-step a reading waits this long for its command
+            NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
+                "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": True,
+                "command_timeout": 5.0}),
+        ),
+    )  # fmt: skip
+
+
+def khepera_real() -> Graph:
+    """The real Khepera III, safe by default for a first run: wheels clamped to
+    ``max_wheel_speed``, the learner only exploiting a policy learned in the simulator, and the
+    driver at 20 cycles per second (one per 0.05 s, the simulator's control period)."""
+    return Graph(
+        name="khepera_real",
+        summary="the real robot",
+        arguments=(
+            Arg("port", "/dev/rfcomm0", "the robot's serial port (rfcomm bind, USB serial)"),
+            Arg("max_wheel_speed", 0.05, "m/s: every wheel command is clamped to +-this"),
+            Arg("speed_factor", 0.0, "firmware speed units per mm/s; 0: from the firmware "
+                "version (before 3.0: 144.01, from 3.0: 218.72)"),
+            Arg("rate_hz", 20.0, "driver cycles per second (20: the simulator's 0.05 s control "
+                "period)"),
+            _learning(False),
+            Arg("policy_file", "", "policy learned in the simulator (.npz); empty: "
+                f"$ROS_HOME/gpfrl/{TASK}_policy.npz"),
+            *_record(True, "runs/real"),
+        ),
+        nodes=(
+            RECORDER,
+            NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
+                "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}"}),
+            NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
+                "port": "{port}", "max_wheel_speed": "{max_wheel_speed}",
+                "speed_factor": "{speed_factor}", "rate_hz": "{rate_hz}"}),
+        ),
+    )  # fmt: skip
+
+
+def plant() -> Graph:
+    """A plant of ``gpfrl_sim`` (``plant``: cartpole or dc_motor) in lock-step with the learner
+    running the task of the same name: the plant publishes its initial state (transient-local,
+    so the learner gets it whenever it subscribes), then steps once per command."""
+    return Graph(
+        name="plant",
+        summary="a plant in lock-step with the learner",
+        arguments=(
+            Arg("plant", PLANTS[0], "the plant and the learner's task", choices=PLANTS),
+            _learning(True),
+            _policy_file("<plant>"),
+            Arg("seed", -1, "learner seed; -1: the configuration's"),
+            *_record(False, "runs/{plant}"),
+        ),
+        nodes=(
+            RECORDER,
+            NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
+                "task": "{plant}", "learning": "{learning}", "policy_file": "{policy_file}",
+                "seed": "{seed}"}),
+            NodeSpec("gpfrl_sim", "{plant}_sim", "{plant}_sim", {"lockstep": True}),
+        ),
+    )  # fmt: skip
+
+
+#: launch file (``<name>.launch.py``) -> its graph
+GRAPHS = {"khepera_sim": khepera_sim, "khepera_real": khepera_real, "plant": plant}
+
+
+def _shown(value: Value) -> str:
+    return _FIELD.sub(r"<\1>", launch_text(value))
+
+
+def markdown_table() -> str:
+    """The launch files, what they start (with the settings they fix) and their arguments."""
+    rows = ["| File | Starts | Arguments (default) |", "| --- | --- | --- |"]
+    for name, make in GRAPHS.items():
+        graph = make()
+        starts = []
+        for n in graph.nodes:  # the settings the graph fixes, and arguments under other names
+            fixed = [f"`{k}: {_shown(v)}`" for k, v in n.parameters.items() if v != f"{{{k}}}"]
+            when = f" (if `{n.when}`)" if n.when else ""
+            fixed_text = f" ({', '.join(fixed)})" if fixed else ""
+            starts.append(f"{_shown(n.executable)}{when}{fixed_text}")
+        arguments = []
+        for a in graph.arguments:
+            default = _shown(a.default) if a.default != "" else '""'
+            choices = f": {' or '.join(a.choices)}" if a.choices else ""
+            arguments.append(f"`{a.name}` ({default}{choices})")
+        rows.append(f"| `{name}.launch.py` | {', '.join(starts)}: {graph.summary} "
+                    f"| {', '.join(arguments)} |")  # fmt: skip
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":
+    print(markdown_table(), end="")
