@@ -23,6 +23,8 @@ APT_OF_KEY: dict[str, str | None] = {
     "python3-numpy": "python3-numpy",
     "python3-yaml": "python3-yaml",
     "python3-serial": "python3-serial",
+    "python3-matplotlib": "python3-matplotlib",
+    "python3-mcap-pip": "mcap",  # from PyPI, pinned
     "rclpy": None,
     "rcl_interfaces": None,
     "ament_index_python": None,
@@ -38,6 +40,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "khepera_driver": "workspace",
     "gpfrl_sim": "workspace",
     "gpfrl_bringup": "workspace",
+    "gpfrl_ros": "workspace",
 }
 
 
@@ -117,11 +120,12 @@ def test_every_pypi_package_is_pinned_as_in_requirements() -> None:
 
 def test_every_exec_depend_is_installed_or_in_the_base_image() -> None:
     apt = set(_installed("apt-get", "install"))
+    pip = {spec.partition("==")[0] for spec in _installed("pip", "install")}
     for package in PACKAGES:
         for dep in parse_package(REPO / "ros_ws" / "src" / package).exec_depends:
             assert dep.name in APT_OF_KEY, f"{package}: no apt package known for {dep.name}"
             source = APT_OF_KEY[dep.name]
-            assert source is None or source == "workspace" or source in apt, (package, dep.name)
+            assert source in (None, "workspace") or source in apt | pip, (package, dep.name)
     # and what the README promises for `ros2 bag` on a recording
     assert {"ros-jazzy-rosbag2-storage-mcap", "python3-matplotlib"} <= apt
 
@@ -147,11 +151,13 @@ def test_compose_services() -> None:
     assert services["khepera-real"]["devices"] == ["/dev/rfcomm0:/dev/rfcomm0"]
     assert "devices" not in services["khepera-sim"]
     assert "gpfrl-data" in compose["volumes"]
-    for arg in sim + real:  # launch arguments the launch files declare
+    from gpfrl_bringup import graphs
+
+    for arg in sim + real:  # arguments of the launch files' graphs
         if ":=" in arg:
             launch = sim[3] if arg in sim else real[3]
-            text = (REPO / "ros_ws/src/gpfrl_bringup/launch" / launch).read_text()
-            assert f'DeclareLaunchArgument("{arg.split(":=")[0]}"' in text, arg
+            graph = graphs.GRAPHS[launch.removesuffix(".launch.py")]()
+            assert arg.split(":=")[0] in {a.name for a in graph.arguments}, arg
 
 
 def test_dockerignore_keeps_build_products_and_the_venv_out() -> None:

@@ -1,5 +1,8 @@
-"""The four colcon packages: manifests, setup.py metadata and what the install space holds."""
+"""The colcon packages (every package.xml under ros_ws/src, found, not listed): manifests,
+setup.py metadata, what the install space holds, and that each package.xml declares what the
+package imports and starts."""
 
+import ast
 import importlib.util
 import json
 import subprocess
@@ -13,11 +16,24 @@ from catkin_pkg.package import parse_package
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "ros_ws" / "src"
 INSTALL = REPO / "ros_ws" / "install"
-PACKAGES = ["gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
-# package.xml keys that are Python modules under other names; launch and launch_ros come
-# with a ROS 2 install only (they are not on PyPI).
-MODULE_OF_KEY = {"python3-numpy": "numpy", "python3-yaml": "yaml", "python3-serial": "serial"}
+PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
+# Python modules under other rosdep keys (a pip-only key ends in -pip, as rosdep names them);
+# every other module is a ROS package of its own name (rclpy, std_msgs, gpfrl_core, ...).
+KEY_OF_MODULE = {
+    "numpy": "python3-numpy",
+    "yaml": "python3-yaml",
+    "serial": "python3-serial",
+    "matplotlib": "python3-matplotlib",
+    "mcap": "python3-mcap-pip",
+    "pytest": "python3-pytest",
+    "hypothesis": "python3-hypothesis",
+    "rosbags": "python3-rosbags-pip",
+}
+MODULE_OF_KEY = {key: module for module, key in KEY_OF_MODULE.items()}
+# launch and launch_ros come with a ROS 2 install only (they are not on PyPI).
 NOT_ON_PYPI = {"launch", "launch_ros"}
+# Imported from the repository itself by the tests (the fixtures, the benchmarks' loops).
+REPO_MODULES = {"tests"} | {p.stem for p in (REPO / "benchmarks").glob("*.py")}
 
 pytestmark = [
     pytest.mark.parametrize("package", PACKAGES),
@@ -45,6 +61,100 @@ def test_runtime_dependencies_are_in_the_environment(package):
     keys = {dep.name for dep in manifest.exec_depends} - NOT_ON_PYPI
     missing = sorted(k for k in keys if importlib.util.find_spec(MODULE_OF_KEY.get(k, k)) is None)
     assert not missing, f"{package} depends on {missing}, which requirements.txt does not bring"
+
+
+def _optional(tree: ast.AST) -> set[ast.AST]:
+    """Imports inside a ``try`` that catches ImportError: the code runs without them."""
+    out: set[ast.AST] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Try) and any(
+            "ImportError" in ast.unparse(h.type or ast.Name("BaseException")) for h in node.handlers
+        ):
+            out |= {n for stmt in node.body for n in ast.walk(stmt)}
+    return out
+
+
+def imported_modules(path: Path) -> set[str]:
+    """The top-level modules a Python file imports (anywhere in it, lazily too), the standard
+    library, relative and optional imports aside."""
+    tree = ast.parse(path.read_text(), str(path))
+    optional = _optional(tree)
+    names = set()
+    for node in ast.walk(tree):
+        if node in optional:
+            continue
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    roots = {name.split(".")[0] for name in names}
+    return {r for r in roots if r not in sys.stdlib_module_names and r != "__future__"}
+
+
+def started_packages(path: Path) -> set[str]:
+    """The packages a launch file starts: the nodes of the graphs it imports from
+    gpfrl_bringup.graphs, and the package of any Node(package="...") it spells out."""
+    from gpfrl_bringup import graphs
+
+    tree = ast.parse(path.read_text(), str(path))
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module == "gpfrl_bringup.graphs":
+            for alias in node.names:
+                if alias.name in graphs.GRAPHS:
+                    out |= {n.package for n in graphs.GRAPHS[alias.name]().nodes}
+        if isinstance(node, ast.Call) and ast.unparse(node.func).endswith("Node"):
+            out |= {k.value.value for k in node.keywords
+                    if k.arg == "package" and isinstance(k.value, ast.Constant)}  # fmt: skip
+    return out
+
+
+def needed_keys(package: str) -> tuple[dict[str, set[Path]], dict[str, set[Path]]]:
+    """(rosdep key -> the files that need it) at run time and for the tests."""
+    run: dict[str, set[Path]] = {}
+    test: dict[str, set[Path]] = {}
+    root = SRC / package
+    for path in sorted(root.rglob("*.py")):
+        relative = path.relative_to(root)
+        if relative == Path("setup.py"):  # the build's, not the package's
+            continue
+        needs = test if relative.parts[0] == "test" else run
+        modules = imported_modules(path) - REPO_MODULES - {package}
+        if path.name.endswith(".launch.py"):
+            modules |= started_packages(path) - {package}
+        for module in modules:
+            needs.setdefault(KEY_OF_MODULE.get(module, module), set()).add(relative)
+    return run, test
+
+
+def test_the_manifest_declares_what_the_package_imports_and_starts(package):
+    """Every module the package's files import and every package its launch files start is
+    an exec_depend (or depend) of its package.xml; what only its tests import may be a
+    test_depend instead."""
+    manifest = parse_package(SRC / package)
+    exec_keys = {d.name for d in manifest.exec_depends}
+    test_keys = exec_keys | {d.name for d in manifest.test_depends}
+    run, test = needed_keys(package)
+    missing = {k: sorted(map(str, v)) for k, v in run.items() if k not in exec_keys}
+    missing_tests = {k: sorted(map(str, v)) for k, v in test.items() if k not in test_keys}
+    assert not missing, f"{package}/package.xml: no exec_depend for {missing}"
+    assert not missing_tests, f"{package}/package.xml: no test_depend for {missing_tests}"
+
+
+def test_the_manifest_check_sees_imports_and_started_packages(tmp_path, package):
+    """The check itself: lazy, dotted and launch-started dependencies count; the standard
+    library, relative and optional imports do not."""
+    probe = tmp_path / "probe.launch.py"
+    probe.write_text(
+        "import os\nfrom . import sibling\nimport numpy.linalg\n"
+        "try:\n    import numba\nexcept ImportError:\n    numba = None\n"
+        "def f():\n    from matplotlib import pyplot\n"
+        "from gpfrl_bringup.graphs import khepera_real\n"
+        "Node(package='extra_pkg', executable='x')\n"
+    )
+    assert imported_modules(probe) == {"numpy", "matplotlib", "gpfrl_bringup"}
+    assert started_packages(probe) == {"gpfrl_bringup", "gpfrl_core", "khepera_driver",
+                                       "extra_pkg"}  # fmt: skip
 
 
 def test_install_space_holds_the_package(package, tmp_path):

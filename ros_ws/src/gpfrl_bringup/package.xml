@@ -10,15 +10,23 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- mcap, the recorder's file format, is on PyPI only (requirements.txt pins it; on a ROS
+       install: pip install mcap): rosdep's pip-only key. -->
+  <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
-  <!-- mcap (the recorder's file format) is not a rosdep key here: it comes from PyPI
-       (requirements.txt pins it; on a ROS install: pip install mcap). -->
+  <!-- what the launch files and `make demo` start -->
+  <exec_depend>gpfrl_core</exec_depend>
+  <exec_depend>gpfrl_sim</exec_depend>
+  <exec_depend>khepera_driver</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>std_msgs</test_depend>
-  <test_depend>sensor_msgs</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
