@@ -14,7 +14,6 @@ whose recorder died (no footer) is played up to its last complete chunk. Exits 0
 
 from __future__ import annotations
 
-import signal
 import sys
 import threading
 import time
@@ -23,68 +22,42 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from gpfrl_bringup import mcap_io
-from gpfrl_bringup._params import ParameterError, declare
 from gpfrl_bringup.mcap_schemas import SchemaError, split_type
 from gpfrl_bringup.recorder import message_class
+from gpfrl_ros import ParameterError, declare, param, run
 
 
-@dataclass
+@dataclass(frozen=True)
 class PlayerSettings:
-    """The player's parameters, validated."""
+    """The player's parameters (``input`` is required: checked by the node)."""
 
-    files: list[Path]
-    rate: float
-    topics: list[str]
-    loop: bool
-    queue_depth: int
-    wait_for_subscribers: int
-    wait_timeout: float
+    input: str = param("", "a .mcap file, or a folder of them (played by name)")
+    rate: float = param(1.0, "speed factor (2: twice as fast)", above=0.0)
+    topics: tuple[str, ...] = param((), "topics to play; empty: every recorded topic")
+    loop: bool = param(False, "play again from the start at the end")
+    queue_depth: int = param(1000, "publisher queue depth", minimum=1)
+    wait_for_subscribers: int = param(
+        0, "start once every played topic has this many subscribers (0: at once)", minimum=0
+    )
+    wait_timeout: float = param(10.0, "longest wait for subscribers (s)", minimum=0.0)
 
-    @classmethod
-    def declare(cls, node: Node) -> PlayerSettings:
-        """Declare every parameter on ``node``; raises :class:`ParameterError`."""
-        source = declare(
-            node,
-            "input",
-            "",
-            "a .mcap file, or a folder of them (played by name)",
-            check=lambda v: None if v else "is required (a file or folder)",
-        )
-        rate = declare(
-            node,
-            "rate",
-            1.0,
-            "speed factor (2: twice as fast)",
-            check=lambda v: None if v > 0 else "must be > 0",
-        )
-        topics = declare(node, "topics", [], "topics to play; empty: every recorded topic")
-        loop = declare(node, "loop", False, "play again from the start at the end")
-        depth = declare(node, "queue_depth", 1000, "publisher queue depth", minimum=1)
-        wait = declare(
-            node,
-            "wait_for_subscribers",
-            0,
-            "start once every played topic has this many subscribers (0: at once)",
-            minimum=0,
-        )
-        timeout = declare(
-            node, "wait_timeout", 10.0, "longest wait for subscribers (s)", minimum=0.0
-        )
-        try:
-            files = mcap_io.recording_files(source)
-        except FileNotFoundError as error:
-            raise ParameterError(f"parameter 'input': {error}") from None
-        return cls(files, rate, topics, loop, depth, wait, timeout)
+
+def recording(source: str) -> list[Path]:
+    """The files of ``input``; raises :class:`ParameterError` naming it."""
+    if not source:
+        raise ParameterError("parameter 'input': is required (a file or folder)")
+    try:
+        return mcap_io.recording_files(source)
+    except FileNotFoundError as error:
+        raise ParameterError(f"parameter 'input': {error}") from None
 
 
 def recorded_qos(channel: Channel, depth: int) -> QoSProfile:
@@ -132,7 +105,8 @@ class McapPlayer(Node):
 
     def __init__(self, stop: threading.Event | None = None, **kwargs: Any) -> None:
         super().__init__("mcap_player", **kwargs)
-        self.settings = PlayerSettings.declare(self)
+        self.settings = declare(self, PlayerSettings)
+        self.files = recording(self.settings.input)
         self.stop = stop or threading.Event()
         self._wanted = {self.resolve_topic_name(t) for t in self.settings.topics}
         self._outputs: dict[str, Any] = {}
@@ -142,7 +116,7 @@ class McapPlayer(Node):
 
     def _prepare(self) -> None:
         """Create the publishers of every selected topic of every file, before playing."""
-        for path in self.settings.files:
+        for path in self.files:
             with path.open("rb") as stream:
                 contents = mcap_io.FileContents()
                 try:
@@ -166,7 +140,7 @@ class McapPlayer(Node):
             )
         names = ", ".join(sorted(self._outputs))
         self.get_logger().info(
-            f"playing {len(self.settings.files)} file(s) at rate {self.settings.rate:g}: {names}"
+            f"playing {len(self.files)} file(s) at rate {self.settings.rate:g}: {names}"
         )
 
     def _publisher_for(self, channel: Channel, schema: Schema | None) -> Any:
@@ -212,7 +186,7 @@ class McapPlayer(Node):
         start_wall: float | None = None
         start_log = 0
         count = 0
-        for path in self.settings.files:
+        for path in self.files:
             for channel, _schema, message in iter_file(path):
                 if self.stop.is_set():
                     return count
@@ -245,25 +219,15 @@ class McapPlayer(Node):
         return self.published
 
 
+def _play(player: McapPlayer, stop: threading.Event) -> int:
+    player.stop = stop
+    player.play()
+    return 0
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``mcap_play``: play the recording, exit 0 at its end or on a signal."""
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    player = None
-    try:
-        try:
-            player = McapPlayer(stop)
-        except ParameterError as error:
-            print(f"mcap_play: {error}", file=sys.stderr)
-            return 2
-        player.play()
-        return 0
-    finally:
-        if player is not None:
-            player.destroy_node()
-        rclpy.try_shutdown()
+    return run("mcap_play", McapPlayer, args, body=_play)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ warned about as they happen and summed up at exit.
 from __future__ import annotations
 
 import importlib
-import signal
 import sys
 import threading
 import time
@@ -36,10 +35,8 @@ from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from gpfrl_bringup import mcap_io
-from gpfrl_bringup._params import ParameterError, declare
 from gpfrl_bringup.mcap_schemas import (
     MESSAGE_ENCODING,
     PROFILE,
@@ -47,6 +44,7 @@ from gpfrl_bringup.mcap_schemas import (
     SchemaError,
     message_definition,
 )
+from gpfrl_ros import declare, param, run
 
 LIBRARY = "gpfrl_bringup mcap_record"
 _NO_SEQUENCE = (None, 0, 2**64 - 1)  # what an RMW without publication sequence numbers gives
@@ -87,102 +85,43 @@ class TopicStats:
         return max(self.gaps, self.lost_events)
 
 
-@dataclass
+def _topic_names(names: tuple[str, ...]) -> str | None:
+    bad = [n for n in names if not n or " " in n]
+    return f"bad topic name {bad[0]!r}" if bad else None
+
+
+@dataclass(frozen=True)
 class RecorderSettings:
-    """The recorder's parameters, validated."""
+    """The recorder's parameters."""
 
-    output: Path
-    prefix: str
-    topics: list[str]
-    exclude: list[str]
-    include_hidden: bool
-    max_file_bytes: int
-    max_file_seconds: float
-    chunk_size: int
-    flush_period: float
-    compression: str
-    queue_depth: int
-    discovery_period: float
-
-    @classmethod
-    def declare(cls, node: Node) -> RecorderSettings:
-        """Declare every parameter on ``node``; raises :class:`ParameterError`."""
-        output = declare(
-            node,
-            "output",
-            "runs/rec",
-            "folder the .mcap files go to",
-            check=lambda v: None if v.strip() else "must name a folder",
-        )
-        prefix = declare(
-            node,
-            "prefix",
-            "rec",
-            "file name prefix: <prefix>_<time>_<index>.mcap",
-            check=lambda v: None if v and "/" not in v else "must be a file name",
-        )
-        topics = declare(node, "topics", [], "topics to record; empty: every topic")
-        exclude = declare(node, "exclude", [], "topics never to record")
-        hidden = declare(node, "include_hidden", False, "also record hidden topics (/_...)")
-        max_bytes = declare(
-            node,
-            "max_file_bytes",
-            0,
-            "start a new file past this size (bytes; 0: no limit)",
-            minimum=0,
-        )
-        max_seconds = declare(
-            node,
-            "max_file_seconds",
-            0.0,
-            "start a new file after this long (s; 0: no limit)",
-            minimum=0.0,
-        )
-        chunk = declare(
-            node,
-            "chunk_size",
-            64 * 1024,
-            "chunk size (bytes): at most this much is lost on a crash",
-            minimum=1,
-        )
-        flush = declare(
-            node,
-            "flush_period",
-            1.0,
-            "close the open chunk this often (s; 0: only when full)",
-            minimum=0.0,
-        )
-        compression = declare(
-            node,
-            "compression",
-            "none",
-            "chunk compression: none, zstd, lz4",
-            check=lambda v: (
-                None if v in _COMPRESSION else f"must be one of {', '.join(_COMPRESSION)}"
-            ),
-        )
-        depth = declare(node, "queue_depth", 1000, "subscription queue depth per topic", minimum=1)
-        discovery = declare(
-            node, "discovery_period", 0.2, "how often to look for new topics (s)", minimum=0.01
-        )
-        for name, values in (("topics", topics), ("exclude", exclude)):
-            for value in values:
-                if not value or " " in value:
-                    raise ParameterError(f"parameter '{name}': bad topic name {value!r}")
-        return cls(
-            Path(output),
-            prefix,
-            topics,
-            exclude,
-            hidden,
-            max_bytes,
-            max_seconds,
-            chunk,
-            flush,
-            compression,
-            depth,
-            discovery,
-        )
+    output: str = param(
+        "runs/rec",
+        "folder the .mcap files go to",
+        check=lambda v: None if v.strip() else "must name a folder",
+    )
+    prefix: str = param(
+        "rec",
+        "file name prefix: <prefix>_<time>_<index>.mcap",
+        check=lambda v: None if v and "/" not in v else "must be a file name",
+    )
+    topics: tuple[str, ...] = param((), "topics to record; empty: every topic", check=_topic_names)
+    exclude: tuple[str, ...] = param((), "topics never to record", check=_topic_names)
+    include_hidden: bool = param(False, "also record hidden topics (/_...)")
+    max_file_bytes: int = param(
+        0, "start a new file past this size (bytes; 0: no limit)", minimum=0
+    )
+    max_file_seconds: float = param(
+        0.0, "start a new file after this long (s; 0: no limit)", minimum=0.0
+    )
+    chunk_size: int = param(
+        64 * 1024, "chunk size (bytes): at most this much is lost on a crash", minimum=1
+    )
+    flush_period: float = param(
+        1.0, "close the open chunk this often (s; 0: only when full)", minimum=0.0
+    )
+    compression: str = param("none", "chunk compression", choices=tuple(_COMPRESSION))
+    queue_depth: int = param(1000, "subscription queue depth per topic", minimum=1)
+    discovery_period: float = param(0.2, "how often to look for new topics (s)", minimum=0.01)
 
 
 class RollingWriter:
@@ -206,7 +145,7 @@ class RollingWriter:
         self._stream: Any = None
         self._opened = 0.0
         self._position = 0
-        settings.output.mkdir(parents=True, exist_ok=True)
+        Path(settings.output).mkdir(parents=True, exist_ok=True)
         self._open()
 
     @property
@@ -216,7 +155,7 @@ class RollingWriter:
     def _open(self) -> None:
         self.index += 1
         name = f"{self.settings.prefix}_{self.stamp}_{self.index:04d}.mcap"
-        path = self.settings.output / name
+        path = Path(self.settings.output) / name
         self._stream = path.open("xb")  # never overwrite a recording
         self.paths.append(path)
         self._writer = Writer(
@@ -311,7 +250,7 @@ class McapRecorder(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("mcap_recorder", **kwargs)
-        self.settings = RecorderSettings.declare(self)
+        self.settings = declare(self, RecorderSettings)
         self._wanted = {self.resolve_topic_name(t) for t in self.settings.topics}
         self._excluded = {self.resolve_topic_name(t) for t in self.settings.exclude}
         self.stats: dict[str, TopicStats] = {}
@@ -458,33 +397,22 @@ class McapRecorder(Node):
         self.get_logger().info(self.summary())
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point of ``mcap_record``: record until SIGINT or SIGTERM, then exit 0."""
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    recorder = None
+def _record(recorder: McapRecorder, stop: threading.Event) -> int:
+    """Record until a stop signal, then what the subscriptions still hold."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(recorder)
     try:
-        try:
-            recorder = McapRecorder()
-        except ParameterError as error:
-            print(f"mcap_record: {error}", file=sys.stderr)
-            return 2
-        except OSError as error:
-            print(f"mcap_record: cannot write the recording: {error}", file=sys.stderr)
-            return 1
-        executor = SingleThreadedExecutor()
-        executor.add_node(recorder)
-        while not stop.is_set():
+        while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         recorder.drain(executor)
-        return 0
     finally:
-        if recorder is not None:
-            recorder.close()
-            recorder.destroy_node()
-        rclpy.try_shutdown()
+        executor.shutdown()
+    return 0
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``mcap_record``: record until a stop signal, finish the file, exit 0."""
+    return run("mcap_record", McapRecorder, args, body=_record)
 
 
 if __name__ == "__main__":

@@ -302,7 +302,7 @@ def test_replay_reaches_a_subscriber_with_the_same_messages_in_order_and_timing(
     sink.create_subscription(
         String, topic, lambda m: received.append((time.monotonic(), m.data)), _reliable()
     )
-    rate = 2.0
+    rate = 2  # -p rate:=2, an integer for the float parameter, as a user types it
     player = ros_process(
         BIN / "mcap_play",
         *_params(input=tmp_path, rate=rate, wait_for_subscribers=1),
