@@ -1,6 +1,8 @@
-"""End to end: the whole Khepera graph (simulator on a pseudo-terminal, the real driver, the
-learning node, the recorder) learns to avoid obstacles and keeps travelling; the recording
-opens and every message in it decodes.
+"""End to end: `make demo` (gpfrl_bringup.khepera_demo). The whole Khepera graph (simulator on
+a pseudo-terminal, the real driver, the learning node, the recorder: the nodes and parameters
+of gpfrl_bringup.graphs.khepera_sim) learns to avoid obstacles and keeps travelling; the
+recording opens and every message in it decodes. The plant graphs (--task cartpole|dc_motor)
+run, stop on their criterion and leave their results.
 
 The driver runs in lock-step with the learner and the simulator advances one control period
 per reading, so the run is a function of its seed: the figures below do not depend on the
@@ -14,6 +16,9 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
+
+from gpfrl_bringup import graphs
 
 MINUTES = 5.0
 
@@ -29,6 +34,31 @@ def demo_run(ros_workspace: Path, ros_isolation: object, tmp_path_factory: pytes
     logs = "\n".join(f"--- {p.name} ---\n{p.read_text()}" for p in sorted(out.glob("logs/*.log")))
     assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}\n{logs}"
     return out, json.loads((out / "summary.json").read_text())
+
+
+def _node_parameters(out: Path, name: str) -> dict:
+    return yaml.safe_load((out / "params" / f"{name}.yaml").read_text())["/**"]["ros__parameters"]
+
+
+def test_the_demo_runs_the_simulated_graph(demo_run) -> None:
+    """Every node of the graph ran (its log), with the graph's parameters for the demo's
+    options: what `ros2 launch gpfrl_bringup khepera_sim.launch.py` starts."""
+    out, _ = demo_run
+    nodes = graphs.khepera_sim().resolve(
+        port_link=str(out.resolve() / "khepera3.pty"),
+        seed=0,
+        policy_file=str(out.resolve() / "policy.npz"),
+        output=str(out.resolve() / "recording"),
+    )
+    assert {n.name for n in nodes} == {
+        "khepera_sim",
+        "khepera_driver",
+        "gpfrl_node",
+        "mcap_recorder",
+    }
+    assert {p.stem for p in (out / "logs").glob("*.log")} == {n.name for n in nodes}
+    for n in nodes:
+        assert _node_parameters(out, n.name) == dict(n.parameters), n.name
 
 
 def test_the_learned_robot_stops_colliding_and_travels(demo_run) -> None:
@@ -74,3 +104,57 @@ def test_the_recording_opens_and_every_message_decodes(demo_run) -> None:
                 counts[channel.topic] = counts.get(channel.topic, 0) + 1
     for topic in ("/ir/proximity", "/wheel_cmd", "/sim/pose", "/gpfrl/probabilities"):
         assert counts.get(topic, 0) >= 100, counts
+
+
+def _plant_run(out: Path, *args: str) -> dict:
+    proc = subprocess.run(
+        [sys.executable, "-m", "gpfrl_bringup.khepera_demo", *args, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    logs = "\n".join(f"--- {p.name} ---\n{p.read_text()}" for p in sorted(out.glob("logs/*.log")))
+    assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}\n{logs}"
+    return json.loads((out / "summary.json").read_text())
+
+
+def _topic_counts(folder: Path) -> dict[str, int]:
+    from mcap.reader import make_reader
+
+    counts: dict[str, int] = {}
+    for path in sorted(folder.glob("*.mcap")):
+        with path.open("rb") as f:
+            for _, channel, _ in make_reader(f).iter_messages():
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    return counts
+
+
+def test_the_cartpole_demo_stops_once_a_trial_lasts_the_balance(
+    ros_workspace: Path, ros_isolation: object, tmp_path: Path
+) -> None:
+    from gpfrl_core import GPFRL
+
+    s = _plant_run(tmp_path, "--task", "cartpole", "--balance", "300", "--max-steps", "30000")
+    lengths = s["trial_steps"]
+    assert s["learned"] and s["trials_to_learn"] == s["trials"] == len(lengths), s
+    assert lengths[-1] >= 300 and all(n < 300 for n in lengths[:-1]), lengths
+    assert s["trials"] > 1  # it failed before it held the pole that long
+    assert GPFRL.load(tmp_path / "policy.npz").steps >= s["steps"]  # saved on SIGINT
+    nodes = graphs.plant().resolve(plant="cartpole", record=True)
+    assert {p.stem for p in (tmp_path / "logs").glob("*.log")} == {n.name for n in nodes}
+    counts = _topic_counts(tmp_path / "recording")
+    assert counts.get("/cartpole/state", 0) >= s["steps"] and counts.get("/cartpole/force"), counts
+    assert (tmp_path / "cartpole_demo.png").stat().st_size > 0
+
+
+def test_the_dc_motor_demo_stops_at_max_steps_with_its_figures(
+    ros_workspace: Path, ros_isolation: object, tmp_path: Path
+) -> None:
+    s = _plant_run(tmp_path, "--task", "dc_motor", "--max-steps", "2000",
+                   "--balance", "1000000")  # fmt: skip
+    assert s["steps"] >= 2000 and not s["learned"] and s["trials_to_learn"] is None, s
+    # 0.2 s of plant time: the first level is not over, so no level to take figures over
+    assert s["levels_complete"] == 0 and s["steady_state_error_deg"] is None, s
+    counts = _topic_counts(tmp_path / "recording")
+    assert counts.get("/dc_motor/state", 0) >= 2000 and counts.get("/dc_motor/reference"), counts
+    assert (tmp_path / "dc_motor_demo.png").stat().st_size > 0

@@ -251,7 +251,7 @@ def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Pat
     a.set_xlabel("trial")
     a.set_ylabel("learning steps")
     a.set_yscale("log")
-    a.legend(fontsize=8)
+    a.legend(fontsize=8, loc="upper left")
     a.set_title(f"{task} over topics: {summary['trials']} trials, {summary['steps']} steps")
     if samples:
         b = axes[1][0]
@@ -261,7 +261,7 @@ def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Pat
         b.plot([s[0] for s in tail], [s[1] for s in tail], color="tab:red", label="angle")
         b.set_xlabel("plant time (s)")
         b.set_ylabel("deg")
-        b.legend(fontsize=8)
+        b.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -1,0 +1,67 @@
+"""The figures `make demo ARGS='--task dc_motor'` takes from its recording: steady-state error
+and overshoot of the recorded angle against the recorded reference, on a recording whose
+answers are known."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+
+def _recording(path: Path, samples: list[tuple[float, float, float]]) -> None:
+    """dc_motor/reference then dc_motor/state for each (t, angle, reference) in degrees, as
+    the plant publishes them and the recorder writes them."""
+    import math
+
+    from mcap.writer import Writer
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    from gpfrl_bringup.mcap_schemas import message_definition
+
+    with path.open("wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="ros2", library="test")
+        channels = {}
+        for topic, kind in (("/dc_motor/reference", "std_msgs/msg/Float64"),
+                            ("/dc_motor/state", "sensor_msgs/msg/JointState")):  # fmt: skip
+            schema = writer.register_schema(kind, "ros2msg", message_definition(kind).encode())
+            channels[topic] = writer.register_channel(topic, "cdr", schema)
+        for i, (t, angle, ref) in enumerate(samples):
+            ns = round(t * 1e9)
+            data = serialize_message(Float64(data=math.radians(ref)))
+            writer.add_message(channels["/dc_motor/reference"], 2 * i, data, ns)
+            state = JointState(name=["shaft"], position=[math.radians(angle)])
+            state.header.stamp.sec, state.header.stamp.nanosec = divmod(ns, 10**9)
+            writer.add_message(channels["/dc_motor/state"], 2 * i + 1, serialize_message(state), ns)
+        writer.finish()
+
+
+def _level(t0: float, target: float, peak: float, settled: float) -> list[tuple[float, ...]]:
+    """One 1 s level: the angle at ``peak`` for its first 0.4 s, then at ``settled``."""
+    return [(t0 + k / 100, peak if k < 40 else settled, target) for k in range(100)]
+
+
+@pytest.mark.usefixtures("ros_workspace")
+def test_motor_figures_from_a_known_recording(tmp_path: Path) -> None:
+    from gpfrl_bringup.khepera_demo import motor_figures
+
+    samples = (
+        _level(0.0, 90.0, 40.0, 60.0)  # from hanging: no inversion, not counted
+        + _level(1.0, -90.0, -95.0, -89.0)  # 5 deg past, then 1 deg short
+        + _level(2.0, 90.0, 92.0, 90.5)  # 2 deg past, then 0.5 deg over
+        + _level(3.0, -90.0, 0.0, 0.0)[:20]  # still running: not complete
+    )
+    folder = tmp_path / "recording"
+    folder.mkdir()
+    _recording(folder / "rec_0000.mcap", samples)
+    both = motor_figures(folder, levels=2)
+    assert (both["levels_complete"], both["levels_used"]) == (2, 2)
+    assert both["steady_state_error_deg"] == pytest.approx((1.0 + 0.5) / 2)
+    assert both["overshoot_deg"] == pytest.approx(5.0)
+    last = motor_figures(folder, levels=1)
+    assert last["steady_state_error_deg"] == pytest.approx(0.5)
+    assert last["overshoot_deg"] == pytest.approx(2.0)
+    assert [x["reference_deg"] for x in last["per_level"]] == pytest.approx([-90.0, 90.0])
