@@ -106,8 +106,14 @@ def test_graph_arguments_are_checked() -> None:
                 {"speed": 1.0}):  # fmt: skip
         with pytest.raises(ValueError, match="argument"):
             graph.resolve(**bad)
+    Arg = graphs.Arg
     with pytest.raises(ValueError, match="names no argument"):
         graphs.Graph("g", "", (), (NodeSpec("p", "e", "n", {"x": "{missing}"}),))
+    with pytest.raises(ValueError, match="later argument"):
+        graphs.Graph("g", "", (Arg("out", "runs/{plant}", ""), Arg("plant", "a", "")), ())
+    recorder = NodeSpec("p", "e", "n", when="record")
+    with pytest.raises(ValueError, match="bool argument"):
+        graphs.Graph("g", "", (Arg("record", "yes", ""),), (recorder,))
 
 
 def test_a_graph_string_splits_into_text_and_arguments() -> None:

@@ -89,9 +89,12 @@ class Graph:
         for text in self.texts():
             if set(fields(text)) - set(names):
                 raise ValueError(f"graph {self.name}: {text!r} names no argument of it")
+        for i, a in enumerate(self.arguments):
+            if set(fields(a.default)) - set(names[:i]):
+                raise ValueError(f"graph {self.name}: {a.name}'s default names a later argument")
         for n in self.nodes:
             if n.when and type(self.argument(n.when).default) is not bool:
-                raise ValueError(f"graph {self.name}: {n.name} starts on a bool argument")
+                raise ValueError(f"graph {self.name}: {n.name} must start on a bool argument")
 
     def texts(self) -> list[str]:
         """Every string of the graph that may name arguments."""

@@ -21,7 +21,8 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
-(learned) or ``--max-steps`` steps have passed. ``<task>_demo.png``: the steps of each trial
+(learned) or ``--max-steps`` steps have passed. The plant starts last, once every topic of the
+learner is watched and recorded: its first state starts the run. ``<task>_demo.png``: the steps of each trial
 (and for the motor the angle and the reference over the last levels). ``summary.json``:
 ``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the trial that
 lasted ``balance_steps``, counted) and, for the motor, from the recorded ``dc_motor/state``
@@ -33,6 +34,7 @@ last ``--levels`` complete levels after a reference inversion.
 from __future__ import annotations
 
 import argparse
+import bisect
 import itertools
 import json
 import math
@@ -167,16 +169,34 @@ def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
 
 @dataclass
 class PlantWatch:
-    """Learning steps and trials of a plant run, from ``gpfrl/step`` and ``gpfrl/trial``."""
+    """Learning steps and trials of a plant run, from ``gpfrl/step`` and ``gpfrl/trial``.
 
-    step: int = 0
-    trial_starts: list[int] = field(default_factory=lambda: [0])  # step each trial began at
+    Each message keeps its source timestamp: the learner publishes both, so those order them
+    as it published them (the monitor's callbacks for two topics may run in another order)."""
+
+    steps: list[tuple[int, int]] = field(default_factory=list)  # (source time, step)
+    trials: dict[int, int] = field(default_factory=dict)  # trial number -> its source time
+
+    @property
+    def step(self) -> int:
+        return self.steps[-1][1] if self.steps else 0
 
     @property
     def trial_steps(self) -> list[int]:
-        """The steps of each trial (the last one still running)."""
-        ends = [*self.trial_starts[1:], self.step]
-        return [b - a for a, b in zip(self.trial_starts, ends, strict=True)]
+        """The steps of each trial (the last one still running); trial k begins after the last
+        step published before its number."""
+        steps, trials = list(self.steps), dict(self.trials)  # (the monitor thread adds more)
+        stamps = [t for t, _ in steps]
+        starts = [0]
+        for number in range(1, max(trials, default=0) + 1):
+            if number in trials:
+                i = bisect.bisect_left(stamps, trials[number])
+                starts.append(steps[i - 1][1] if i else 0)
+            else:  # its message lost: it starts with the one before (which then lasts 0)
+                starts.append(starts[-1])
+        last = steps[-1][1] if steps else 0
+        ends = [*starts[1:], max(last, starts[-1])]
+        return [b - a for a, b in zip(starts, ends, strict=True)]
 
 
 def plant_summary(w: PlantWatch, balance: int) -> dict[str, Any]:
@@ -267,22 +287,43 @@ def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Pat
     plt.close(fig)
 
 
-def watch_graph(subscribe: Callable[[Any], None], done: Callable[[], bool],
-                progress: Callable[[], str], stop_event: threading.Event,
-                procs: dict[str, subprocess.Popen[bytes]]) -> None:  # fmt: skip
-    """Spin a monitor node (``subscribe`` gives it its subscriptions) until ``done()``."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+class Monitor:
+    """The demo's own node: ``subscribe`` gives it its subscriptions, served on a thread as
+    fast as they come; :meth:`watch` only looks at what they gathered."""
 
-    rclpy.init(args=[])
-    node = rclpy.create_node("khepera_demo_monitor")
-    subscribe(node)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()  # every callback, as fast as they come; the loop below only watches
-    t0 = time.monotonic()
-    try:
+    def __init__(self, subscribe: Callable[[Any], None]) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        rclpy.init(args=[])
+        self.node = rclpy.create_node("khepera_demo_monitor")
+        subscribe(self.node)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        threading.Thread(target=self.executor.spin, daemon=True).start()
+
+    def watched(self, publisher: str, mine: set[str], recorded: bool) -> bool:
+        """Whether every topic the node ``publisher`` publishes has its subscribers: the
+        recorder (if ``recorded``) and this node (for the topics in ``mine``)."""
+        from rclpy.node import NodeNameNonExistentError
+
+        try:
+            topics = self.node.get_publisher_names_and_types_by_node(publisher, "/")
+        except NodeNameNonExistentError:
+            return False
+        names = [t for t, _ in topics if t not in ("/rosout", "/parameter_events")]
+        wanted = {t: int(recorded) + (t in mine) for t in names}
+        return bool(names) and all(self.node.count_subscribers(t) >= n for t, n in wanted.items())
+
+    def watch(
+        self,
+        done: Callable[[], bool],
+        progress: Callable[[], str],
+        stop_event: threading.Event,
+        procs: dict[str, subprocess.Popen[bytes]],
+    ) -> None:
+        """Until ``done()``, a stop or a node's exit, with a progress line."""
+        t0 = time.monotonic()
         while not stop_event.is_set() and not done():
             time.sleep(0.5)
             dead = [n for n, p in procs.items() if p.poll() is not None]
@@ -292,9 +333,12 @@ def watch_graph(subscribe: Callable[[Any], None], done: Callable[[], bool],
             sys.stdout.write(f"\r  {progress()} ({time.monotonic() - t0:.0f} s)".ljust(72))
             sys.stdout.flush()
         print()
-    finally:
-        executor.shutdown(timeout_sec=2.0)
-        node.destroy_node()
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
         rclpy.try_shutdown()
 
 
@@ -338,12 +382,11 @@ def plant_subscriptions(w: PlantWatch) -> Callable[[Any], None]:
     def subscribe(node: Any) -> None:
         from std_msgs.msg import UInt64
 
-        def on_step(msg: UInt64) -> None:
-            w.step = max(w.step, int(msg.data))
+        def on_step(msg: UInt64, info: dict[str, Any]) -> None:
+            w.steps.append((info["source_timestamp"], int(msg.data)))
 
-        def on_trial(msg: UInt64) -> None:
-            while len(w.trial_starts) <= int(msg.data):
-                w.trial_starts.append(w.step)
+        def on_trial(msg: UInt64, info: dict[str, Any]) -> None:
+            w.trials[int(msg.data)] = info["source_timestamp"]
 
         node.create_subscription(UInt64, "gpfrl/step", on_step, 1000)
         node.create_subscription(UInt64, "gpfrl/trial", on_trial, 1000)
@@ -435,8 +478,13 @@ def main(argv: list[str] | None = None) -> int:
     stop_event = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop_event.set())
     code = 0
+    monitor: Monitor | None = None
+    pw = plant_watch
     try:
-        for name in commands:  # in the graph's order
+        if args.task != "khepera":  # watching before the plant starts the learner
+            monitor = Monitor(plant_subscriptions(pw))
+        for spec in nodes:  # in the graph's order
+            name = spec.name
             if name == "khepera_driver":  # once the simulator is up (its kernels compiled)
                 deadline = time.monotonic() + 60.0
                 while not link.exists():
@@ -444,24 +492,35 @@ def main(argv: list[str] | None = None) -> int:
                         log = logs / "khepera_sim.log"
                         raise RuntimeError(f"khepera_sim did not open its port: see {log}")
                     time.sleep(0.1)
+            if monitor is not None and spec.package == "gpfrl_sim":
+                # in lock-step the plant's first state starts the run: first every topic of
+                # the learner watched (steps, trials) and recorded
+                deadline = time.monotonic() + 60.0
+                mine = {"/gpfrl/step", "/gpfrl/trial"}
+                while not monitor.watched("gpfrl_node", mine, not args.no_record):
+                    if time.monotonic() > deadline or procs["gpfrl_node"].poll() is not None:
+                        raise RuntimeError("the learner's topics were not subscribed to in 60 s")
+                    time.sleep(0.1)
             procs[name] = start(commands[name], logs / f"{name}.log", env)
         if args.task == "khepera":
             goal = args.minutes * 60.0
-            watch_graph(khepera_subscriptions(watch), lambda: watch.sim_time >= goal,
-                        lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
-                        f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
+            monitor = Monitor(khepera_subscriptions(watch))
+            monitor.watch(lambda: watch.sim_time >= goal,
+                          lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
+                          f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
         else:
-            pw = plant_watch
-            watch_graph(plant_subscriptions(pw),
-                        lambda: pw.step >= args.max_steps or pw.trial_steps[-1] >= args.balance,
-                        lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trial_starts)}",
-                        stop_event, procs)  # fmt: skip
+            assert monitor is not None
+            monitor.watch(lambda: pw.step >= args.max_steps or pw.trial_steps[-1] >= args.balance,
+                          lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
+                          stop_event, procs)  # fmt: skip
     except KeyboardInterrupt:
         print("\nkhepera_demo: interrupted; stopping the graph", file=sys.stderr)
     except (RuntimeError, FileNotFoundError) as exc:
         print(f"khepera_demo: {exc}", file=sys.stderr)
         code = 1
     finally:  # the reverse of the start, the recorder last (it records the others' last words)
+        if monitor is not None:
+            monitor.close()
         order = [n for n in reversed(procs) if n != "mcap_recorder"] + ["mcap_recorder"]
         for name in order:
             if name in procs:

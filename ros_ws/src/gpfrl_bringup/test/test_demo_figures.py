@@ -1,6 +1,6 @@
-"""The figures `make demo ARGS='--task dc_motor'` takes from its recording: steady-state error
-and overshoot of the recorded angle against the recorded reference, on a recording whose
-answers are known."""
+"""The figures of `make demo ARGS='--task cartpole|dc_motor'`: the trials from the learner's
+step and trial messages, and the motor's steady-state error and overshoot of the recorded angle
+against the recorded reference, on inputs whose answers are known."""
 
 from __future__ import annotations
 
@@ -65,3 +65,17 @@ def test_motor_figures_from_a_known_recording(tmp_path: Path) -> None:
     assert last["steady_state_error_deg"] == pytest.approx(0.5)
     assert last["overshoot_deg"] == pytest.approx(2.0)
     assert [x["reference_deg"] for x in last["per_level"]] == pytest.approx([-90.0, 90.0])
+
+
+def test_trials_follow_the_learners_order_not_the_arrival_order() -> None:
+    """Steps 1..10 published at times 1..10, trial 1 after step 5 and trial 3 after step 8
+    (trial 2's message lost): the trials' steps, whichever order the callbacks ran in."""
+    from gpfrl_bringup.khepera_demo import PlantWatch
+
+    w = PlantWatch()
+    w.trials[1] = 55  # arrived before the steps that precede it
+    w.steps += [(10 * k, k) for k in range(1, 11)]
+    w.trials[3] = 85
+    assert w.step == 10
+    assert w.trial_steps == [5, 0, 3, 2]  # trial 2, lost, starts with trial 1 (0 steps left)
+    assert PlantWatch().trial_steps == [0]
