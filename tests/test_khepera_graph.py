@@ -135,10 +135,10 @@ def test_the_cartpole_demo_stops_once_a_trial_lasts_the_balance(
     from gpfrl_core import GPFRL
 
     s = _plant_run(tmp_path, "--task", "cartpole", "--balance", "300", "--max-steps", "30000")
-    lengths = s["trial_steps"]
-    assert s["learned"] and s["trials_to_learn"] == s["trials"] == len(lengths), s
-    assert lengths[-1] >= 300 and all(n < 300 for n in lengths[:-1]), lengths
-    assert s["trials"] > 1  # it failed before it held the pole that long
+    lengths, learned = s["trial_steps"], s["trials_to_learn"]
+    assert s["learned"] and s["steps"] < 30000, s  # stopped on the criterion, not at the end
+    assert len(lengths) == s["trials"] >= learned > 1, s  # it failed before it held that long
+    assert lengths[learned - 1] >= 300 and all(n < 300 for n in lengths[: learned - 1]), s
     assert GPFRL.load(tmp_path / "policy.npz").steps >= s["steps"]  # saved on SIGINT
     nodes = graphs.plant().resolve(plant="cartpole", record=True)
     assert {p.stem for p in (tmp_path / "logs").glob("*.log")} == {n.name for n in nodes}

@@ -22,10 +22,11 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
 (learned) or ``--max-steps`` steps have passed. The plant starts last, once every topic of the
-learner is watched and recorded: its first state starts the run. ``<task>_demo.png``: the steps of each trial
-(and for the motor the angle and the reference over the last levels). ``summary.json``:
-``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the trial that
-lasted ``balance_steps``, counted) and, for the motor, from the recorded ``dc_motor/state``
+learner is watched and recorded: its first state starts the run. ``<task>_demo.png``: the
+steps of each trial (and for the motor the angle and the reference over the last levels).
+``summary.json``: ``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the
+first trial that lasted ``balance_steps``, counted; a few more may follow while the graph
+stops) and, for the motor, from the recorded ``dc_motor/state``
 and ``dc_motor/reference``: ``steady_state_error_deg`` (mean |reference - angle| over the last
 0.5 s of each level) and ``overshoot_deg`` (the largest excursion past a new level), over the
 last ``--levels`` complete levels after a reference inversion.
@@ -510,7 +511,7 @@ def main(argv: list[str] | None = None) -> int:
                           f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
         else:
             assert monitor is not None
-            monitor.watch(lambda: pw.step >= args.max_steps or pw.trial_steps[-1] >= args.balance,
+            monitor.watch(lambda: pw.step >= args.max_steps or max(pw.trial_steps) >= args.balance,
                           lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
                           stop_event, procs)  # fmt: skip
     except KeyboardInterrupt:
