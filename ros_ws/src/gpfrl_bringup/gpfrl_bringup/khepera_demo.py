@@ -301,7 +301,13 @@ class Monitor:
         subscribe(self.node)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
-        threading.Thread(target=self.executor.spin, daemon=True).start()
+        self._closing = threading.Event()
+        self._spinner = threading.Thread(target=self._spin, daemon=True)
+        self._spinner.start()
+
+    def _spin(self) -> None:
+        while not self._closing.is_set():
+            self.executor.spin_once(timeout_sec=0.1)
 
     def watched(self, publisher: str, mine: set[str], recorded: bool) -> bool:
         """Whether every topic the node ``publisher`` publishes has its subscribers: the
@@ -338,6 +344,8 @@ class Monitor:
     def close(self) -> None:
         import rclpy
 
+        self._closing.set()
+        self._spinner.join()  # (the callback it serves ends first)
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown()
