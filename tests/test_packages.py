@@ -32,8 +32,8 @@ KEY_OF_MODULE = {
 MODULE_OF_KEY = {key: module for module, key in KEY_OF_MODULE.items()}
 # launch and launch_ros come with a ROS 2 install only (they are not on PyPI).
 NOT_ON_PYPI = {"launch", "launch_ros"}
-# Imported from the repository itself by the tests (the fixtures, the benchmarks' loops).
-REPO_MODULES = {"tests"} | {p.stem for p in (REPO / "benchmarks").glob("*.py")}
+# The repository's own packages (the test fixtures, the benchmarks), not ROS packages.
+REPO_MODULES = {"tests", "benchmarks"}
 
 pytestmark = [
     pytest.mark.parametrize("package", PACKAGES),

@@ -1,7 +1,10 @@
 """The learning node: ``ros2 run gpfrl_core gpfrl_node``.
 
 It runs one task (parameter ``task``) with the GPFRL learner of that task's file (parameter
-``config``, default the shipped ``config/tasks/<task>.yaml``):
+``config``, default the shipped ``config/tasks/<task>.yaml``). What an observation means, the
+rewards, failures and commands are the task's (``gpfrl_core.tasks``), the trials the runner's
+(``gpfrl_core.runner``); the node adds one adapter per task (``ADAPTERS``: topics, QoS and the
+conversion of messages to observations and of commands to messages):
 
 * ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
   the driver's order, sensor-data QoS) and ``wheel_speed`` (std_msgs/Float64MultiArray, the
@@ -10,47 +13,47 @@ It runs one task (parameter ``task``) with the GPFRL learner of that task's file
 * ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``;
   reliable, transient-local as the plant publishes it) in,
   ``cartpole/force`` (std_msgs/Float64, N) out;
-* ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``) and
-  ``dc_motor/reference`` (std_msgs/Float64, rad) in (both reliable, transient-local),
-  ``dc_motor/voltage`` (std_msgs/Float64, V) out.
+* ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``: angle and speed,
+  stamped with the plant's time) and ``dc_motor/reference`` (std_msgs/Float64, rad) in (both
+  reliable, transient-local), ``dc_motor/voltage`` (std_msgs/Float64, V) out; one voltage per
+  state, also for the state that fails a trial (the plant does not reset: the next trial
+  starts there).
 
 It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
 reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
 ``table_period`` seconds, ``rule_table`` (rho_jk with its layout). The policy is loaded from
 ``policy_file`` at start when it exists and saved there atomically every ``save_period``
-seconds and on shutdown (SIGINT, SIGTERM).
+seconds and on shutdown (any of gpfrl_ros's stop signals; exit code 1 if that save fails).
 """
 
 from __future__ import annotations
 
 import math
 import os
-import signal
 import sys
-import threading
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
 from gpfrl_core.config import ConfigError
 from gpfrl_core.learner import GPFRL, PolicyFileError
+from gpfrl_core.runner import Runner
 from gpfrl_core.tasks import (
     TASKS,
-    CartPoleBalance,
-    KheperaAvoidance,
+    DCMotorObservation,
+    KheperaObservation,
     load_task_file,
     make_task,
     task_file_path,
 )
+from gpfrl_ros import ParameterError, declare, param, run
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # The plants' state and reference topics (gpfrl_sim's cartpole_sim, dc_motor_sim) are
@@ -79,44 +82,159 @@ def float_array(values: Any, labels: tuple[str, ...] = ()) -> Float64MultiArray:
     return msg
 
 
+class Adapter:
+    """A task's topics: converts its messages to observations (handed to ``deliver``) and
+    commands to messages. Nothing else: what an observation means is the task's."""
+
+    #: After a failure the plant starts the next trial itself (see gpfrl_core.runner).
+    plant_resets = False
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        self.node = node
+        self.deliver = deliver
+
+    def send(self, command: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+class KheperaAdapter(Adapter):
+    """``ir/proximity`` (Float32MultiArray) and ``wheel_speed`` (Float64MultiArray [left,
+    right] m/s) in, sensor-data QoS; ``wheel_cmd`` (Float64MultiArray [left, right] m/s) out."""
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
+        self.wheels: Any = None
+        # wheel_speed first: the executor serves ready subscriptions in the order they were
+        # created, and the driver publishes a cycle's speeds before its reading, so the
+        # reward of a reading uses the speeds of the same cycle.
+        node.create_subscription(Float64MultiArray, "wheel_speed", self.on_wheels,
+                                 qos_profile_sensor_data)  # fmt: skip
+        node.create_subscription(Float32MultiArray, "ir/proximity", self.on_ir,
+                                 qos_profile_sensor_data)  # fmt: skip
+
+    def on_wheels(self, msg: Float64MultiArray) -> None:
+        self.wheels = np.asarray(msg.data, dtype=np.float64)
+
+    def on_ir(self, msg: Float32MultiArray) -> None:
+        self.deliver(KheperaObservation(np.asarray(msg.data, dtype=np.float64), self.wheels))
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(float_array(command, ("wheel",)))
+
+
+class CartPoleAdapter(Adapter):
+    """``cartpole/state`` (JointState: ``cart``, ``pole``; the plant's QoS) in,
+    ``cartpole/force`` (Float64, N) out. The plant resets itself after a failure."""
+
+    plant_resets = True
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64, "cartpole/force", RELIABLE)
+        node.create_subscription(JointState, "cartpole/state", self.on_state, PLANT_STATE)
+
+    def on_state(self, msg: JointState) -> None:
+        state = joint_values(msg, ("cart", "pole"))
+        if state is None:
+            self.node.get_logger().warn(
+                "ignored cartpole/state without finite cart and pole joints",
+                throttle_duration_sec=5.0,
+            )
+            return
+        self.deliver(state)
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(Float64(data=float(command[0])))
+
+
+class DCMotorAdapter(Adapter):
+    """``dc_motor/reference`` (Float64, rad) and ``dc_motor/state`` (JointState: ``shaft``;
+    the stamp is the plant's time) in, the plant's QoS; ``dc_motor/voltage`` (Float64, V) out.
+    Each state is observed with the last reference (a state that comes before any reference
+    waits for it)."""
+
+    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+        super().__init__(node, deliver)
+        self.pub = node.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
+        self.reference: float | None = None
+        self.pending: JointState | None = None
+        node.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
+        node.create_subscription(JointState, "dc_motor/state", self.on_state, PLANT_STATE)
+
+    def on_reference(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):
+            self.node.get_logger().warn("ignored a non-finite dc_motor/reference",
+                                        throttle_duration_sec=5.0)  # fmt: skip
+            return
+        self.reference = msg.data
+        if self.pending is not None:  # the (initial) state arrived first: observe it now
+            state, self.pending = self.pending, None
+            self.on_state(state)
+
+    def on_state(self, msg: JointState) -> None:
+        i = list(msg.name).index("shaft") if "shaft" in msg.name else len(msg.position)
+        if i >= len(msg.position) or i >= len(msg.velocity):
+            self.node.get_logger().warn("ignored dc_motor/state without the shaft's angle and "
+                                        "speed", throttle_duration_sec=5.0)  # fmt: skip
+            return
+        if self.reference is None:
+            self.pending = msg
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.deliver(DCMotorObservation(stamp, msg.position[i], msg.velocity[i], self.reference))
+
+    def send(self, command: np.ndarray) -> None:
+        self.pub.publish(Float64(data=float(command[0])))
+
+
+#: The adapter of each task.
+ADAPTERS: dict[str, type[Adapter]] = {
+    "khepera_avoidance": KheperaAdapter,
+    "cartpole": CartPoleAdapter,
+    "dc_motor": DCMotorAdapter,
+}
+
+
+@dataclass(frozen=True)
+class GpfrlSettings:
+    """The node's parameters (``config/gpfrl_node.yaml``)."""
+
+    task: str = param("khepera_avoidance", "the task", choices=TASKS)
+    config: str = param("", "task file (YAML); empty: the shipped file of the task")
+    learning: bool = param(True, "false freezes the policy and only exploits it")
+    policy_file: str = param("", "learned policy (.npz); empty: "
+                             "$ROS_HOME/gpfrl/<task>_policy.npz")  # fmt: skip
+    save_period: float = param(30.0, "seconds between saves; 0: on shutdown only", minimum=0.0)
+    seed: int = param(-1, "learner seed; -1: the configuration's", minimum=-1)
+    table_period: float = param(1.0, "seconds between gpfrl/rule_table messages; 0: never",
+                                minimum=0.0)  # fmt: skip
+
+
 class GpfrlNode(Node):
     """GPFRL learning online on one task over topics."""
 
     def __init__(self) -> None:
         super().__init__("gpfrl_node")
-        p = self._declare
-        task = p("task", "khepera_avoidance", f"one of {', '.join(TASKS)}")
-        config = p("config", "", "task file (YAML); empty: the shipped file of the task")
-        self.learning: bool = p("learning", True, "false freezes the policy and only exploits it")
-        policy = p(
-            "policy_file", "", "learned policy (.npz); empty: $ROS_HOME/gpfrl/<task>_policy.npz"
-        )
-        self.save_period: float = p(
-            "save_period", 30.0, "seconds between saves; 0: on shutdown only"
-        )
-        seed = p("seed", -1, "learner seed; -1: the configuration's")
-        table_period = p("table_period", 1.0, "seconds between gpfrl/rule_table messages; 0: never")
-        if task not in TASKS:
-            raise ValueError(f"parameter task: {task!r} is not one of {', '.join(TASKS)}")
-        if self.save_period < 0.0 or not math.isfinite(self.save_period):
-            raise ValueError(f"parameter save_period: must be >= 0, got {self.save_period}")
-        if table_period < 0.0:
-            raise ValueError(f"parameter table_period: must be >= 0, got {table_period}")
+        s = declare(self, GpfrlSettings)
+        self.settings = s
+        self.learning = s.learning
+        self.save_period = s.save_period
         try:
-            tf = load_task_file(config or task_file_path(task))
+            tf = load_task_file(s.config or task_file_path(s.task))
         except ConfigError as exc:
-            raise ValueError(f"parameter config: {exc}") from exc
-        if tf.task != task:
-            raise ValueError(f"parameter config: the file is for task {tf.task!r}, not {task!r}")
-        self.task_name = task
-        self.task = make_task(tf)
-        self.policy_file = Path(policy).expanduser() if policy else default_policy_file(task)
-        learner_cfg = tf.learner if seed < 0 else tf.learner.replace(seed=seed)
+            raise ParameterError(f"parameter 'config': {exc}") from exc
+        if tf.task != s.task:
+            raise ParameterError(
+                f"parameter 'config': the file is for task {tf.task!r}, not {s.task!r}"
+            )
+        self.task_name = s.task
+        self.policy_file = (
+            Path(s.policy_file).expanduser() if s.policy_file else default_policy_file(s.task)
+        )
+        learner_cfg = tf.learner if s.seed < 0 else tf.learner.replace(seed=s.seed)
         self.learner = self._load_or_create(learner_cfg)
         warm_up(self.learner)
-        self.started = False
-        self.trial = 0
-        self.after_failure = False
 
         self.pub_p = self.create_publisher(Float64MultiArray, "gpfrl/probabilities", 10)
         self.pub_rbar = self.create_publisher(Float64MultiArray, "gpfrl/internal_reinforcement", 10)
@@ -124,54 +242,30 @@ class GpfrlNode(Node):
         self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
         self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
-        if isinstance(self.task, KheperaAvoidance):
-            self.pub_cmd = self.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
-            # wheel_speed first: the executor serves ready subscriptions in the order they were
-            # created, and the driver publishes a cycle's speeds before its reading, so the
-            # reward of a reading uses the speeds of the same cycle.
-            self.create_subscription(
-                Float64MultiArray, "wheel_speed",
-                lambda msg: self.task.measured_wheels(msg.data), qos_profile_sensor_data,
-            )  # fmt: skip
-            self.create_subscription(
-                Float32MultiArray, "ir/proximity", self.on_ir, qos_profile_sensor_data
-            )
-        elif isinstance(self.task, CartPoleBalance):
-            self.pub_cmd = self.create_publisher(Float64, "cartpole/force", RELIABLE)
-            self.create_subscription(JointState, "cartpole/state", self.on_cartpole, PLANT_STATE)
-        else:
-            self.pub_cmd = self.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
-            self.reference: float | None = None
-            self.last_stamp: float | None = None
-            self.pending_state: JointState | None = None  # a state that came before a reference
-            self.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
-            self.create_subscription(JointState, "dc_motor/state", self.on_dc_motor, PLANT_STATE)
+        self.adapter = ADAPTERS[s.task](self, self.on_observation)
+        self.runner = Runner(make_task(tf), self.learner, self.learning,
+                             self.adapter.plant_resets)  # fmt: skip
         if self.save_period > 0.0:
             self.create_timer(self.save_period, self.save)
-        if table_period > 0.0:
-            self.create_timer(table_period, self.publish_table)
+        if s.table_period > 0.0:
+            self.create_timer(s.table_period, self.publish_table)
         self.get_logger().info(
-            f"task {task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
+            f"task {s.task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
             f"learning {'on' if self.learning else 'off (frozen policy)'}, "
             f"policy {self.policy_file}"
         )
 
     # --- set-up ----------------------------------------------------------------------------------
-    def _declare(self, name: str, default: Any, description: str) -> Any:
-        return self.declare_parameter(
-            name, default, ParameterDescriptor(description=description)
-        ).value
-
     def _load_or_create(self, cfg: Any) -> GPFRL:
         if not self.policy_file.exists():
             return GPFRL(cfg)
         try:
             learner = GPFRL.load(self.policy_file)
         except PolicyFileError as exc:
-            raise ValueError(f"parameter policy_file: {exc}") from exc
+            raise ParameterError(f"parameter 'policy_file': {exc}") from exc
         if learner.n_inputs != len(cfg.inputs) or learner.n_agents != len(cfg.agents):
-            raise ValueError(
-                f"parameter policy_file: {self.policy_file} has {learner.n_inputs} inputs and "
+            raise ParameterError(
+                f"parameter 'policy_file': {self.policy_file} has {learner.n_inputs} inputs and "
                 f"{learner.n_agents} agents; the task needs {len(cfg.inputs)} and {len(cfg.agents)}"
             )
         if learner.config != cfg:
@@ -183,108 +277,47 @@ class GpfrlNode(Node):
         return learner
 
     # --- learning --------------------------------------------------------------------------------
-    def _learn(self, x: np.ndarray, r: Any, terminal: bool = False) -> np.ndarray:
-        """One step of the learner (or only its action when frozen); publishes the state."""
-        if not self.started:
-            self.started = True
-            u = self.learner.reset(x)
-        elif self.learning:
-            u = self.learner.step(x, r, terminal)
-        else:
-            u = self.learner.exploit(x)
+    def on_observation(self, observation: Any) -> None:
+        """One learning step (gpfrl_core.runner): publish the learning state, then the command."""
+        try:
+            step = self.runner.step(observation)
+        except ValueError as exc:
+            self.get_logger().warn(f"ignored an observation: {exc}", throttle_duration_sec=5.0)
+            return
         self.pub_p.publish(float_array(self.learner.P, ("agent",)))
         self.pub_rbar.publish(float_array(self.learner.rbar, ("agent",)))
-        self.pub_r.publish(float_array(np.broadcast_to(r, self.learner.P.shape), ("agent",)))
+        self.pub_r.publish(float_array(np.broadcast_to(step.reward, self.learner.P.shape),
+                                       ("agent",)))  # fmt: skip
         self.pub_step.publish(UInt64(data=self.learner.steps))
-        return u
-
-    def _finite(self, command: np.ndarray) -> np.ndarray:
-        """The command, or zeros (stop) if the learner produced NaN or infinity."""
-        if np.all(np.isfinite(command)):
-            return command
-        self.get_logger().error(
-            "the learner's output is not finite (its weights diverged): sending 0 instead",
-            throttle_duration_sec=5.0,
-        )
-        return np.zeros_like(command)
-
-    def on_ir(self, msg: Float32MultiArray) -> None:
-        """Khepera: regions, rewards, learn, publish the wheel command."""
-        ir = np.asarray(msg.data, dtype=np.float64)
-        if ir.size < self.task.n_sensors or not np.all(np.isfinite(ir)):
-            self.get_logger().warn(f"ignored ir/proximity with {ir.size} values or NaN")
-            return
-        x = self.task.inputs(ir)
-        u = self._learn(x, self.task.reward(x))
-        wheels = self._finite(self.task.wheel_speeds(u))
-        self.pub_cmd.publish(float_array(wheels, ("wheel",)))
-
-    def on_cartpole(self, msg: JointState) -> None:
-        """Cart-pole: learn from the new state (r = -1 and a terminal step on failure)."""
-        state = joint_values(msg, ("cart", "pole"))
-        if state is None:
-            self.get_logger().warn("ignored cartpole/state without finite cart and pole joints")
-            return
-        if self.after_failure:  # the plant has reset: a new trial
-            self.after_failure = False
-            self.trial += 1
-            self.pub_trial.publish(UInt64(data=self.trial))
-            u = self.learner.reset(state)
-        elif self.task.failed(state):
-            # the plant publishes the failing state, then (unasked) the next trial's start
-            self._learn(state, -1.0, terminal=True)
-            self.after_failure = True
-            return
-        else:
-            u = self._learn(state, 0.0)
-        self.pub_cmd.publish(Float64(data=float(self._finite(np.array([self.task.force(u)]))[0])))
-
-    def on_reference(self, msg: Float64) -> None:
-        if not math.isfinite(msg.data):
-            self.get_logger().warn("ignored a non-finite dc_motor/reference")
-            return
-        ref = math.degrees(msg.data)
-        if self.reference is None or ref != self.reference:
-            delta = abs(ref - (self.reference if self.reference is not None else 0.0))
-            self.task.restart(ref, delta)
-            self.reference = ref
-        if self.pending_state is not None:  # the (initial) state arrived first: act on it now
-            state, self.pending_state = self.pending_state, None
-            self.on_dc_motor(state)
-
-    def on_dc_motor(self, msg: JointState) -> None:
-        """DC motor: error inputs, IAE/ITAE failure, learn, publish the voltage."""
-        if not msg.position or not math.isfinite(msg.position[0]):
-            return
-        if self.reference is None:
-            self.pending_state = msg  # answered once the reference arrives
-            return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        dt = 0.0 if self.last_stamp is None else max(0.0, stamp - self.last_stamp)
-        self.last_stamp = stamp
-        x = self.task.inputs(math.degrees(msg.position[0]), dt)
-        if self.task.failed():
-            # a failed trial: learn from it, then start the next one where the plant is (over
-            # topics the node cannot reset the plant; the indices restart for the reference)
-            self._learn(x, -1.0, terminal=True)
-            self.trial += 1
-            self.pub_trial.publish(UInt64(data=self.trial))
-            self.task.restart(self.reference, abs(self.reference))
-            u = self.learner.reset(x)
-        else:
-            u = self._learn(x, 0.0)
-        volt = self._finite(np.array([self.task.voltage(u)]))[0]
-        self.pub_cmd.publish(Float64(data=float(volt)))
+        if step.new_trial:
+            self.pub_trial.publish(UInt64(data=self.runner.trial))
+        if step.diverged:
+            self.get_logger().error(
+                "the learner's output is not finite (its weights diverged): sending 0 instead",
+                throttle_duration_sec=5.0,
+            )
+        if step.command is not None:
+            self.adapter.send(step.command)
 
     # --- output ----------------------------------------------------------------------------------
     def publish_table(self) -> None:
         self.pub_table.publish(float_array(self.learner.rule_probabilities(), ("rule", "agent")))
 
-    def save(self) -> None:
+    def save(self) -> bool:
+        """Write the policy (atomically); False, with the error logged, when it cannot."""
         try:
             self.learner.save(self.policy_file)
         except OSError as exc:
             self.get_logger().error(f"cannot save the policy to {self.policy_file}: {exc}")
+            return False
+        return True
+
+    def close(self) -> int:
+        """On shutdown: save the policy; 1 (the exit code) when it cannot be saved."""
+        if not self.save():
+            return 1
+        print(f"gpfrl_node: saved the policy to {self.policy_file}", file=sys.stderr, flush=True)
+        return 0
 
 
 def warm_up(learner: GPFRL) -> None:
@@ -315,35 +348,9 @@ def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run until SIGINT or SIGTERM, save the policy, exit 0 (2 for a bad parameter).
-
-    The signals only set an event that the spin loop checks between callbacks: rclpy's own
-    handler shut the context down under a running callback, so a busy node (learning in
-    lockstep with a plant) died with RCLError instead of exiting 0."""
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = GpfrlNode()
-    except ValueError as exc:
-        print(f"gpfrl_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-    except ExternalShutdownException:
-        pass
-    finally:
-        node.save()
-        print(f"gpfrl_node: saved the policy to {node.policy_file}", file=sys.stderr)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Run until a stop signal, save the policy; exit 0, 2 for a bad parameter, 1 when the
+    policy cannot be saved (gpfrl_ros.run)."""
+    return run("gpfrl_node", GpfrlNode, args)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ state, keeps its policy across restarts, refuses bad parameters."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import uuid
 from pathlib import Path
@@ -103,6 +104,15 @@ def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(
     np.testing.assert_array_equal(again.v, saved.v)
 
 
+def _plant_qos() -> Any:
+    """The plants' state QoS (gpfrl_sim.plant_node.STATE_QOS): the node's subscriptions are
+    transient-local, which a volatile publisher does not match."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+
+
 def test_cartpole_task_ends_a_trial_on_failure(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
@@ -116,13 +126,7 @@ def test_cartpole_task_ends_a_trial_on_failure(
     trials: list = []
     io.create_subscription(Float64, "cartpole/force", forces.append, 10)
     io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
-    # the plant's QoS (gpfrl_sim.plant_node.STATE_QOS): the node's subscription is
-    # transient-local, which a volatile publisher does not match
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    state_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-    pub = io.create_publisher(JointState, "cartpole/state", state_qos)
+    pub = io.create_publisher(JointState, "cartpole/state", _plant_qos())
     wait_for_subscriber(io, f"{ns}/cartpole/state")
     wait_for_publisher(io, f"{ns}/cartpole/force")
     upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
@@ -135,12 +139,79 @@ def test_cartpole_task_ends_a_trial_on_failure(
     assert all(abs(f.data) <= 10.0 for f in forces)  # N, never NaN (the printed learner's fate)
 
 
+def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from rclpy.time import Time
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, UInt64
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    _start(ros_process, ns, tmp_path / "dc.npz", "task:=dc_motor")
+    io = node_factory("dc_motor_io", namespace=ns)
+    volts: list = []
+    trials: list = []
+    steps: list = []
+    io.create_subscription(Float64, "dc_motor/voltage", volts.append, 10)
+    io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
+    io.create_subscription(UInt64, "gpfrl/step", steps.append, 10)
+    ref_pub = io.create_publisher(Float64, "dc_motor/reference", _plant_qos())
+    state_pub = io.create_publisher(JointState, "dc_motor/state", _plant_qos())
+    wait_for_subscriber(io, f"{ns}/dc_motor/state")
+    wait_for_subscriber(io, f"{ns}/dc_motor/reference")
+    wait_for_publisher(io, f"{ns}/dc_motor/voltage")
+
+    def plant(t: float, angle: float) -> None:
+        """What dc_motor_sim publishes per step: the reference, then the state (stamp: t)."""
+        ref_pub.publish(Float64(data=math.pi / 2))
+        msg = JointState(name=["shaft"], position=[angle], velocity=[0.0], effort=[0.0])
+        msg.header.stamp = Time(nanoseconds=round(t * 1e9)).to_msg()
+        n = len(volts)
+        state_pub.publish(msg)
+        wait_for(lambda: len(volts) > n, timeout=10, what="a voltage for the state")
+
+    for k in range(5):  # one control period (1e-4 s) apart, as in lock-step
+        plant(k * 1e-4, 0.0)
+    assert len(volts) == 5 and all(abs(v.data) == 24.0 for v in volts)  # bang-bang, V
+    wait_for(lambda: steps and steps[-1].data == 4, timeout=10, what="gpfrl/step 4")
+    # half a second later, still hanging 90 deg away: IAE 45 deg s, far over its 5.85. The
+    # trial fails; the plant does not reset itself, so the next starts here and is answered
+    plant(0.5004, 0.0)
+    wait_for(lambda: trials, timeout=10, what="gpfrl/trial")
+    assert trials[-1].data == 1 and len(volts) == 6
+    plant(0.5005, 0.0)  # the new trial's second state: a learning step, no failure yet
+    wait_for(lambda: steps and steps[-1].data == 6, timeout=10, what="gpfrl/step 6")
+    assert len(trials) == 1
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"task": "hover"}, "parameter 'task': must be one of khepera_avoidance, cartpole, "),
+        ({"save_period": -1.0}, "parameter 'save_period': must be >= 0"),
+        ({"save_period": "soon"}, "parameter 'save_period': must be a number"),
+        ({"table_period": math.inf}, "parameter 'table_period': must be finite"),
+        ({"table_period": math.nan}, "parameter 'table_period': must be finite"),
+        ({"learning": "maybe"}, "parameter 'learning': must be true or false"),
+        ({"seed": 1e21}, "parameter 'seed': must be an integer"),
+        ({"seed": -2}, "parameter 'seed': must be >= -1"),
+    ],
+)
+def test_the_node_s_settings_refuse_bad_values(values: dict, message: str) -> None:
+    from gpfrl_core.node import GpfrlSettings
+    from gpfrl_ros import ParameterError, validate
+
+    with pytest.raises(ParameterError) as err:
+        validate(GpfrlSettings, values)
+    assert str(err.value).startswith(message)
+    assert validate(GpfrlSettings, {"save_period": 0, "seed": 3}).save_period == 0.0
+
+
 @pytest.mark.parametrize(
     ("param", "message"),
     [
-        ("task:=hover", "parameter task: 'hover' is not one of"),
-        ("save_period:=-1.0", "parameter save_period: must be >= 0"),
-        ("config:=/nonexistent.yaml", "parameter config: /nonexistent.yaml: cannot read"),
+        ("learning:=maybe", "parameter 'learning': must be true or false"),
+        ("config:=/nonexistent.yaml", "parameter 'config': /nonexistent.yaml: cannot read"),
     ],
 )
 def test_bad_parameters_are_refused_naming_the_parameter(
@@ -149,5 +220,19 @@ def test_bad_parameters_are_refused_naming_the_parameter(
     out = subprocess.run(
         [str(NODE), "--ros-args", "-p", param], capture_output=True, text=True, timeout=60
     )
-    assert out.returncode == 2
-    assert message in out.stderr
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr, out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.startswith("gpfrl_node: ")]
+    assert len(lines) == 1 and lines[0].startswith(f"gpfrl_node: {message}"), out.stderr
+
+
+def test_a_policy_that_cannot_be_saved_makes_the_exit_code_1(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder\n")
+    node = _start(ros_process, f"/t{uuid.uuid4().hex[:8]}", blocker / "policy.npz",
+                  "save_period:=0.0")  # fmt: skip
+    node.wait_for_output("task khepera_avoidance")
+    assert node.stop(check=False) == 1
+    assert "cannot save the policy" in node.output()

@@ -1,32 +1,15 @@
-"""The DC-motor plant (eq. 6.13-6.18) against hand computation and its invariants, and the
-benchmark's learning loop (appendix C's task) on a small scale."""
+"""The DC-motor plant (eq. 6.13-6.18) against hand computation and its invariants (the
+benchmark's learning loop on it: tests/test_dc_motor_learning.py)."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
 
 from gpfrl_sim.plants import dc_motor
 from gpfrl_sim.plants.dc_motor import DCMotor, DCMotorParams
-
-BENCHMARKS = Path(__file__).resolve().parents[4] / "benchmarks"
-
-
-def _benchmark_module(name: str) -> ModuleType:
-    if str(BENCHMARKS) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS))
-    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_one_euler_step_by_hand() -> None:
@@ -108,30 +91,3 @@ def test_class_steps_at_the_controller_rate() -> None:
         plant.reset([0.0, 0.0])
     with pytest.raises(ValueError):
         DCMotor(control_every=0)
-
-
-def test_failure_thresholds_of_eq_6_23_and_6_24() -> None:
-    task = _benchmark_module("_dc_motor_task")
-    t = task.TaskParams()
-    assert task.thresholds(90.0, t) == pytest.approx((1.8 + 8100 / 2000, (1.8 + 4.05) / 10))
-    assert task.failed(1.0, 0.6, 5.85, 0.585, t)  # the code: either index over its limit
-    assert not task.failed(1.0, 0.6, 5.85, 0.585, t._replace(fail_on_both=True))  # the text
-    assert task.error_rate(5.0, 0.0, t) == pytest.approx(1000.0)  # difference limited to 0.1
-
-
-def test_learning_refines_the_prior_table_and_breaks_without_learning() -> None:
-    bench = _benchmark_module("dc_motor")
-    refs = np.array([90.0, -90.0, 90.0])
-    plant = DCMotorParams()
-    learned = bench.run_test("prior_strict", 0, refs, 15, plant)
-    assert 1 < learned["trials_at"][0] <= 12  # the prior fails the stricter ITAE, then learns
-    assert learned["trials_at"][-1] > 0  # and follows the inversions
-    assert np.nanmax(learned["records"][1:, 4]) < 0.1  # steady-state error (deg)
-    name, overrides, task_overrides, prior = bench.VARIANTS["prior_strict"]
-    frozen = {**overrides, "actor": {**overrides["actor"], "alpha": 0.0}}
-    bench.VARIANTS["_frozen"] = (name, frozen, task_overrides, prior)
-    try:
-        stuck = bench.run_test("_frozen", 0, refs, 15, plant)
-    finally:
-        del bench.VARIANTS["_frozen"]
-    assert stuck["trials_at"][0] == -1
