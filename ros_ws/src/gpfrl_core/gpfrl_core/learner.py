@@ -28,8 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gpfrl_core import actor, critic, exploration, fuzzy, selection
-from gpfrl_core._jit import kernel
 from gpfrl_core.config import LearnerConfig, load_config
+from gpfrl_core.jit import kernel
 
 POLICY_FORMAT = "gpfrl-policy/1"
 
@@ -305,7 +305,7 @@ def make_state(cfg: LearnerConfig) -> State:
 class GPFRL:
     """A GPFRL learner built from a validated configuration.
 
-    >>> learner = GPFRL(load_config("config/khepera_avoidance.yaml"))  # doctest: +SKIP
+    >>> learner = GPFRL(load_config("learners/khepera_appendix_d.yaml"))  # doctest: +SKIP
     >>> u = learner.reset(x0)                     # start: fuzzify x0, choose an action
     >>> u = learner.step(x1, r=[0, 0, -1, 0])     # learn from the step's outcome, act again
 
