@@ -2,7 +2,8 @@
 
 ``python -m gpfrl_bringup.khepera_demo`` (what ``make demo`` runs, inside ``tools/isolated``)
 starts the nodes of a graph, each with its parameter file and the graph's parameters (the
-commands ``ros2 run`` would run), watches the run with a progress line, stops everything
+commands ``ros2 run`` would run; the last one, which starts the run, once every topic of the
+others is watched and recorded), watches the run with a progress line, stops everything
 (SIGINT, so the policy and the recording are finished) and leaves under ``--out`` (default
 ``runs/<task>-<time>``) ``recording/*.mcap`` (the topics of the run), ``policy.npz`` (the
 learned policy), ``params/`` and ``logs/`` (each node's parameters and output), a PNG and
@@ -21,8 +22,7 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
-(learned) or ``--max-steps`` steps have passed. The plant starts last, once every topic of the
-learner is watched and recorded: its first state starts the run. ``<task>_demo.png``: the
+(learned) or ``--max-steps`` steps have passed. ``<task>_demo.png``: the
 steps of each trial (and for the motor the angle and the reference over the last levels).
 ``summary.json``: ``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the
 first trial that lasted ``balance_steps``, counted; a few more may follow while the graph
@@ -309,18 +309,23 @@ class Monitor:
         while not self._closing.is_set():
             self.executor.spin_once(timeout_sec=0.1)
 
-    def watched(self, publisher: str, mine: set[str], recorded: bool) -> bool:
+    def watched(self, publisher: str, recorded: bool) -> bool:
         """Whether every topic the node ``publisher`` publishes has its subscribers: the
-        recorder (if ``recorded``) and this node (for the topics in ``mine``)."""
+        recorder (if ``recorded``) and this node (for the topics it watches, whose publisher
+        it has seen too)."""
         from rclpy.node import NodeNameNonExistentError
 
         try:
             topics = self.node.get_publisher_names_and_types_by_node(publisher, "/")
         except NodeNameNonExistentError:
             return False
+        mine = {s.topic_name for s in self.node.subscriptions}
         names = [t for t, _ in topics if t not in ("/rosout", "/parameter_events")]
-        wanted = {t: int(recorded) + (t in mine) for t in names}
-        return bool(names) and all(self.node.count_subscribers(t) >= n for t, n in wanted.items())
+        return bool(names) and all(
+            self.node.count_subscribers(t) >= int(recorded) + (t in mine)
+            and (t not in mine or self.node.count_publishers(t) >= 1)
+            for t in names
+        )
 
     def watch(
         self,
@@ -490,8 +495,8 @@ def main(argv: list[str] | None = None) -> int:
     monitor: Monitor | None = None
     pw = plant_watch
     try:
-        if args.task != "khepera":  # watching before the plant starts the learner
-            monitor = Monitor(plant_subscriptions(pw))
+        khepera = args.task == "khepera"
+        monitor = Monitor(khepera_subscriptions(watch) if khepera else plant_subscriptions(pw))
         for spec in nodes:  # in the graph's order
             name = spec.name
             if name == "khepera_driver":  # once the simulator is up (its kernels compiled)
@@ -501,24 +506,24 @@ def main(argv: list[str] | None = None) -> int:
                         log = logs / "khepera_sim.log"
                         raise RuntimeError(f"khepera_sim did not open its port: see {log}")
                     time.sleep(0.1)
-            if monitor is not None and spec.package == "gpfrl_sim":
-                # in lock-step the plant's first state starts the run: first every topic of
-                # the learner watched (steps, trials) and recorded
+            if spec is nodes[-1]:
+                # the last node starts the run (the driver's first reading, the plant's first
+                # state): first every topic of the others watched and recorded
                 deadline = time.monotonic() + 60.0
-                mine = {"/gpfrl/step", "/gpfrl/trial"}
-                while not monitor.watched("gpfrl_node", mine, not args.no_record):
-                    if time.monotonic() > deadline or procs["gpfrl_node"].poll() is not None:
-                        raise RuntimeError("the learner's topics were not subscribed to in 60 s")
+                others = [n for n in procs if n != "mcap_recorder"]
+                while not all(monitor.watched(n, not args.no_record) for n in others):
+                    dead = [n for n in procs if procs[n].poll() is not None]
+                    if time.monotonic() > deadline or dead:
+                        raise RuntimeError(f"the topics of {', '.join(others)} were not all "
+                                           "watched and recorded in 60 s")  # fmt: skip
                     time.sleep(0.1)
             procs[name] = start(commands[name], logs / f"{name}.log", env)
-        if args.task == "khepera":
+        if khepera:
             goal = args.minutes * 60.0
-            monitor = Monitor(khepera_subscriptions(watch))
             monitor.watch(lambda: watch.sim_time >= goal,
                           lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
                           f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
         else:
-            assert monitor is not None
             monitor.watch(lambda: pw.step >= args.max_steps or max(pw.trial_steps) >= args.balance,
                           lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
                           stop_event, procs)  # fmt: skip
