@@ -18,7 +18,9 @@ ground truth (``sim/pose``, ``sim/collisions``). ``khepera_demo.png``: collision
 minute and the reward over time. ``summary.json``: ``sim_seconds``,
 ``collisions_first_minute``, ``collisions_last_minute``, ``collisions_per_minute``,
 ``distance_m``, ``forward_m`` (distance along the heading: rocking back and forth makes none),
-``distance_per_minute``.
+``distance_per_minute``: from the recording, in the order the messages were published
+(``figures_from``; from the live monitor with ``--no-record``, which on a loaded machine may
+lose a pose).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
@@ -79,6 +81,12 @@ def command(spec: NodeSpec, params_dir: Path) -> list[str]:
             str(config), "--params-file", str(own), *remaps]  # fmt: skip
 
 
+#: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
+WATCHED = {"/sim/pose": ("geometry_msgs/msg/PoseStamped", "pose"),
+           "/sim/collisions": ("std_msgs/msg/UInt32", "collided"),
+           "/gpfrl/reward": ("std_msgs/msg/Float64MultiArray", "reward")}  # fmt: skip
+
+
 @dataclass
 class Watch:
     """What the monitor gathers (thread-safe enough: written by one executor thread)."""
@@ -88,6 +96,46 @@ class Watch:
     poses: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, yaw
     collision_times: list[float] = field(default_factory=list)
     rewards: list[tuple[float, float]] = field(default_factory=list)  # t, mean over agents
+
+    def pose(self, msg: Any) -> None:
+        """``sim/pose`` (geometry_msgs/PoseStamped): the ground truth and its time."""
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        q = msg.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        self.sim_time = t
+        self.poses.append((t, msg.pose.position.x, msg.pose.position.y, yaw))
+
+    def collided(self, msg: Any) -> None:
+        """``sim/collisions`` (std_msgs/UInt32, a running count), at the last pose's time."""
+        for _ in range(int(msg.data) - self.collisions):
+            self.collision_times.append(self.sim_time)
+        self.collisions = int(msg.data)
+
+    def reward(self, msg: Any) -> None:
+        """``gpfrl/reward`` (std_msgs/Float64MultiArray, one per agent)."""
+        if msg.data:
+            self.rewards.append((self.sim_time, sum(msg.data) / len(msg.data)))
+
+    @classmethod
+    def from_recording(cls, folder: Path) -> Watch:
+        """The same from a recording, in the order the messages were published (their source
+        timestamps): what a monitor would have seen had it lost nothing."""
+        from rclpy.serialization import deserialize_message
+
+        from gpfrl_bringup.mcap_io import read_messages, recording_files
+        from gpfrl_bringup.recorder import message_class
+
+        w = cls()
+        messages = []
+        for path in recording_files(folder):
+            with path.open("rb") as f:
+                for channel, _, m in read_messages(f):
+                    if channel.topic in WATCHED:
+                        messages.append((m.publish_time, m.sequence, channel.topic, m.data))
+        for _, _, topic, data in sorted(messages, key=lambda x: x[0]):
+            kind, method = WATCHED[topic]
+            getattr(w, method)(deserialize_message(data, message_class(kind)))
+        return w
 
 
 def start(command: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:
@@ -366,26 +414,9 @@ def khepera_subscriptions(w: Watch) -> Callable[[Any], None]:
 
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-
-        def on_pose(msg: PoseStamped) -> None:
-            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            q = msg.pose.orientation
-            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-            w.sim_time = t
-            w.poses.append((t, msg.pose.position.x, msg.pose.position.y, yaw))
-
-        def on_collisions(msg: UInt32) -> None:
-            for _ in range(int(msg.data) - w.collisions):
-                w.collision_times.append(w.sim_time)
-            w.collisions = int(msg.data)
-
-        def on_reward(msg: Float64MultiArray) -> None:
-            if msg.data:
-                w.rewards.append((w.sim_time, sum(msg.data) / len(msg.data)))
-
-        node.create_subscription(PoseStamped, "sim/pose", on_pose, 1000)
-        node.create_subscription(UInt32, "sim/collisions", on_collisions, latched)
-        node.create_subscription(Float64MultiArray, "gpfrl/reward", on_reward, 1000)
+        node.create_subscription(PoseStamped, "sim/pose", w.pose, 1000)
+        node.create_subscription(UInt32, "sim/collisions", w.collided, latched)
+        node.create_subscription(Float64MultiArray, "gpfrl/reward", w.reward, 1000)
 
     return subscribe
 
@@ -544,7 +575,11 @@ def main(argv: list[str] | None = None) -> int:
                           file=sys.stderr)  # fmt: skip
                     code = code or 1
     if args.task == "khepera":
-        summary = {**summarise(watch, args.minutes), "parameters": params}
+        if not args.no_record:  # whole, where a monitor on a loaded machine may lose a pose
+            watch = Watch.from_recording(out / "recording")
+        figures_from = "monitor" if args.no_record else "recording"
+        summary = {**summarise(watch, args.minutes), "figures_from": figures_from,
+                   "parameters": params}  # fmt: skip
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         plot(watch, summary, out / "khepera_demo.png")
         print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
