@@ -64,6 +64,7 @@ def test_the_demo_runs_the_simulated_graph(demo_run) -> None:
 def test_the_learned_robot_stops_colliding_and_travels(demo_run) -> None:
     out, s = demo_run
     assert s["sim_seconds"] >= MINUTES * 60.0
+    assert s["figures_from"] == "recording"  # whole, whatever the machine's load
     per_minute = s["collisions_per_minute"]
     assert len(per_minute) == MINUTES
     assert s["collisions_first_minute"] >= 1, s  # it had something to learn
