@@ -13,6 +13,7 @@
   <exec_depend>gpfrl_ros</exec_depend>
   <exec_depend>khepera3</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
 
