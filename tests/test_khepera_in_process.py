@@ -10,9 +10,14 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
+import yaml
+
+if TYPE_CHECKING:
+    from gpfrl_bringup.graphs import NodeSpec
 
 SECONDS = 30.0  # simulated
 PERIOD = 0.05  # the demo's control period
@@ -97,15 +102,38 @@ def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
     assert summary["sim_seconds"] >= SECONDS
 
 
-def test_the_loop_runs_the_nodes_settings() -> None:
-    """The loop's settings are what the demo gives each node (or the node's default)."""
-    pytest.importorskip("rclpy")
-    from gpfrl_sim.khepera.in_process import GraphSettings
-    from gpfrl_sim.khepera_sim_node import KheperaSimSettings
-    from khepera_driver.node import DriverSettings
+def started_with(spec: NodeSpec) -> dict[str, Any]:
+    """The parameters a node of a graph starts with: its installed parameter file, then the
+    graph's (as the demo passes them)."""
+    from ament_index_python.packages import get_package_share_directory
 
-    loop, sim, driver = GraphSettings(), KheperaSimSettings(), DriverSettings()
-    for name in ("sim_step", "firmware_version", "firmware_revision"):
-        assert getattr(loop, name) == getattr(sim, name), name
-    for name in ("ir_full_scale", "max_wheel_speed", "speed_factor", "reconnect_max_interval"):
-        assert getattr(loop, name) == getattr(driver, name), name
+    path = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.config}.yaml"
+    values = dict(yaml.safe_load(path.read_text())["/**"]["ros__parameters"])
+    values.update(spec.parameters)
+    return values
+
+
+def test_the_loop_runs_the_demo_graphs_settings(ros_workspace: Path) -> None:
+    """The loop's settings are what the demo's graph gives each node."""
+    from gpfrl_bringup.graphs import khepera_sim
+    from gpfrl_sim.khepera.in_process import GraphSettings
+    from gpfrl_sim.khepera.robot_sim import KheperaSimParams
+
+    graph = khepera_sim()
+    seeds = {n.name: n.parameters.get("seed") for n in graph.nodes}
+    assert seeds["khepera_sim"] == seeds["gpfrl_node"] == "{seed}"  # one seed, both nodes
+    nodes = {n.name: started_with(n) for n in graph.resolve()}
+    sim, driver, node = nodes["khepera_sim"], nodes["khepera_driver"], nodes["gpfrl_node"]
+    loop, model = GraphSettings(), KheperaSimParams()
+    assert sim["step_on_request"] is True
+    for name in ("sim_step", "control_period", "firmware_version", "firmware_revision"):
+        assert getattr(loop, name) == sim[name], name
+    for name in ("noise", "braitenberg_speed", "wheels_slip"):
+        assert getattr(model, name) == sim[name], name
+    faults = ("fault_latency", "fault_latency_jitter", "fault_drop_probability",
+              "fault_garble_probability", "fault_link_drop_every")  # fmt: skip
+    assert all(sim[f] == 0 for f in faults), sim
+    for name in ("ir_full_scale", "max_wheel_speed", "speed_factor", "command_timeout",
+                 "reconnect_max_interval", "lockstep"):  # fmt: skip
+        assert getattr(loop, name) == driver[name], name
+    assert (node["task"], node["config"], node["learning"]) == ("khepera_avoidance", "", True)
