@@ -44,8 +44,9 @@ from khepera_driver.cycle import DriverCycle
 
 @dataclass(frozen=True)
 class GraphSettings:
-    """What the demo sets on each node, or the node's default where it sets nothing
-    (``tests/test_khepera_in_process.py`` checks them against the nodes' tables)."""
+    """What the demo's graph (``gpfrl_bringup.graphs.khepera_sim``) gives each node, or the
+    node's parameter file where it sets nothing (``tests/test_khepera_in_process.py`` checks
+    them against both)."""
 
     # khepera_sim
     sim_step: float = 0.02  # s per integration step
