@@ -58,7 +58,7 @@ def _bound(tmp: Path) -> dict[str, tuple[NodeSpec, ...]]:
 
 #: executable -> (package, node name, parameter file), every node of every graph
 NODES = {
-    n.executable: (n.package, n.name, n.config)
+    n.executable: (n.package, n.name, n.param_file)
     for nodes in _bound(Path("/nonexistent")).values()
     for n in nodes
 }
@@ -85,9 +85,9 @@ def test_every_graph_node_is_installed_with_its_parameter_file_and_parameters() 
         for n in nodes:
             path = INSTALL / n.package / "lib" / n.package / n.executable
             assert path.is_file(), f"{graph}: {path}"
-            share = INSTALL / n.package / "share" / n.package / "config" / f"{n.config}.yaml"
-            assert share.read_bytes() == _param_file(n.package, n.config).read_bytes()
-            in_file = _file_values(n.package, n.config)
+            share = INSTALL / n.package / "share" / n.package / "config" / f"{n.param_file}.yaml"
+            assert share.read_bytes() == _param_file(n.package, n.param_file).read_bytes()
+            in_file = _file_values(n.package, n.param_file)
             for key, value in n.parameters.items():
                 assert key in in_file, f"{graph}: {n.name} has no parameter {key}"
                 kind = type(in_file[key])
@@ -178,7 +178,7 @@ def test_every_node_of_a_graph_starts_with_its_parameters_and_exits_0_on_sigint(
     for n in nodes:
         declared = _remote_parameters(client, f"{ns}/{n.name}")
         assert procs[n.name].running(), procs[n.name].output()
-        in_file = _file_values(n.package, n.config)
+        in_file = _file_values(n.package, n.param_file)
         assert set(declared) - BUILTIN == set(in_file), n.name
         for key, value in {**in_file, **n.parameters}.items():
             assert _same(declared[key], value), f"{graph}: {n.name}.{key}: {declared[key]!r}"

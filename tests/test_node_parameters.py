@@ -20,6 +20,22 @@ BAD_VALUES = [
     ("gpfrl_sim", "dc_motor_sim", "control_every", "0", "must be >= 1"),
     ("gpfrl_sim", "dc_motor_sim", "reference_period", ".inf", "must be finite"),
     ("gpfrl_sim", "dc_motor_sim", "real_time_factor", "fast", "must be a number"),
+    ("khepera_driver", "khepera_driver", "rate_hz", "0", "must be > 0"),
+    ("khepera_driver", "khepera_driver", "retries", "1.5", "must be an integer"),
+    ("khepera_driver", "khepera_driver", "lockstep", "maybe", "must be true or false"),
+    ("khepera_driver", "khepera_driver", "command_timeout", ".nan", "must be finite"),
+    ("gpfrl_core", "gpfrl_node", "learning", "maybe", "must be true or false"),
+    ("gpfrl_core", "gpfrl_node", "seed", "1e21", "must be an integer"),
+    ("gpfrl_core", "gpfrl_node", "save_period", "soon", "must be a number"),
+    ("gpfrl_core", "gpfrl_node", "table_period", ".inf", "must be finite"),
+    ("gpfrl_core", "gpfrl_node", "table_period", ".nan", "must be finite"),
+    ("gpfrl_core", "gpfrl_node", "task", "hover", "must be one of"),
+    ("gpfrl_core", "gpfrl_node", "task_file", "/nonexistent.yaml", "cannot read"),
+    ("gpfrl_bringup", "mcap_record", "compression", "zip", "must be one of"),
+    ("gpfrl_bringup", "mcap_record", "flush_period", ".nan", "must be finite"),
+    ("gpfrl_bringup", "mcap_record", "queue_depth", "0", "must be >= 1"),
+    ("gpfrl_bringup", "mcap_play", "rate", "0", "must be > 0"),
+    ("gpfrl_bringup", "mcap_play", "wait_timeout", "soon", "must be a number"),
 ]
 
 

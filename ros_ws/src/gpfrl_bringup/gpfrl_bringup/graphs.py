@@ -6,7 +6,7 @@ A :class:`Graph` has arguments (a launch file's ``name:=value``, the demo's opti
 string may name arguments in braces: ``"{seed}"`` alone is the argument's value with its type,
 ``"runs/{plant}"`` is text. :meth:`Graph.resolve` gives the nodes with every value filled in (the
 pip path starts those); :mod:`gpfrl_bringup.launch_util` turns the same braces into launch
-substitutions. Each node also loads its parameter file ``share/<package>/config/<config>.yaml``
+substitutions. Each node also loads its parameter file ``share/<package>/config/<param_file>.yaml``
 first, so only what a graph changes is written here.
 
     python -m gpfrl_bringup.graphs     # the README's table of the launch files
@@ -56,7 +56,7 @@ class Arg:
 @dataclass(frozen=True)
 class NodeSpec:
     """One node: ``package``'s ``executable`` as node ``name``, loading the parameter file
-    ``config`` (the executable's name when empty), then ``parameters``; started only when the
+    ``param_file`` (the executable's name when empty), then ``parameters``; started only when the
     bool argument ``when`` is true (none: always)."""
 
     package: str
@@ -64,13 +64,13 @@ class NodeSpec:
     name: str
     parameters: Mapping[str, Value] = field(default_factory=dict)
     remappings: tuple[tuple[str, str], ...] = ()
-    config: str = ""
+    param_file: str = ""
     when: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "parameters", _frozen(self.parameters))
-        if not self.config:
-            object.__setattr__(self, "config", self.executable)
+        if not self.param_file:
+            object.__setattr__(self, "param_file", self.executable)
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ class Graph:
         """Every string of the graph that may name arguments."""
         out = [a.default for a in self.arguments if isinstance(a.default, str)]
         for n in self.nodes:
-            out += [n.executable, n.name, n.config, *(v for pair in n.remappings for v in pair)]
+            out += [n.executable, n.name, n.param_file, *(v for pair in n.remappings for v in pair)]
             out += [v for v in n.parameters.values() if isinstance(v, str)]
         return out
 
@@ -131,7 +131,7 @@ class Graph:
                 continue
             out.append(replace(
                 n, executable=str(fill(n.executable, values)), name=str(fill(n.name, values)),
-                config=str(fill(n.config, values)), when="",
+                param_file=str(fill(n.param_file, values)), when="",
                 parameters={k: fill(v, values) for k, v in n.parameters.items()},
                 remappings=tuple((str(fill(a, values)), str(fill(b, values)))
                                  for a, b in n.remappings),
@@ -213,14 +213,14 @@ def khepera_sim() -> Graph:
                 "s (100: 5x real time at most)"),
             _learning(True),
             _policy_file(TASK),
-            Arg("config", "", "task file of the learner; empty: the shipped one"),
+            Arg("task_file", "", "task file of the learner; empty: the shipped one"),
             *_record(True, "runs/recording"),
         ),
         nodes=(
             RECORDER,
             NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
                 "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}",
-                "config": "{config}", "seed": "{seed}"}),
+                "task_file": "{task_file}", "seed": "{seed}"}),
             NodeSpec("gpfrl_sim", "khepera_sim", "khepera_sim", {
                 "world": "{world}", "port_link": "{port_link}", "seed": "{seed}",
                 "step_on_request": True, "control_period": 0.05}),

@@ -73,12 +73,12 @@ def command(spec: NodeSpec, params_dir: Path) -> list[str]:
     """What ``ros2 run`` / ``ros2 launch`` start for ``spec``: the executable with its installed
     parameter file, then a file of the graph's parameters (``params_dir/<node>.yaml``: YAML keeps
     each value's type, "" and "true" included), then the remappings."""
-    config = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.config}.yaml"
+    shipped = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.param_file}.yaml"
     own = params_dir / f"{spec.name}.yaml"
     own.write_text(yaml.safe_dump({"/**": {"ros__parameters": dict(spec.parameters)}}))
     remaps = [w for a, b in spec.remappings for w in ("-r", f"{a}:={b}")]
     return [executable(spec.package, spec.executable), "--ros-args", "--params-file",
-            str(config), "--params-file", str(own), *remaps]  # fmt: skip
+            str(shipped), "--params-file", str(own), *remaps]  # fmt: skip
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -453,7 +453,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     k = p.add_argument_group("khepera")
     k.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     k.add_argument("--world", default="arena", help="world name or file (arena)")
-    k.add_argument("--config", default="", help="task file of the learner (the shipped one)")
+    k.add_argument("--task-file", default="", help="task file of the learner (the shipped one)")
     k.add_argument(
         "--rate",
         type=float,
@@ -503,9 +503,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.task == "khepera":
         nodes = graphs.khepera_sim().resolve(
             world=args.world, port_link=str(link), seed=args.seed, rate_hz=args.rate,
-            policy_file=str(policy), config=args.config, **record)  # fmt: skip
+            policy_file=str(policy), task_file=args.task_file, **record)  # fmt: skip
         params = {"minutes": args.minutes, "world": args.world, "seed": args.seed,
-                  "config": args.config or "(shipped)", "driver_rate_hz": args.rate,
+                  "task_file": args.task_file or "(shipped)", "driver_rate_hz": args.rate,
                   "control_period_s": 0.05, "out": str(out)}  # fmt: skip
     else:
         nodes = graphs.plant().resolve(plant=args.task, policy_file=str(policy), seed=args.seed,

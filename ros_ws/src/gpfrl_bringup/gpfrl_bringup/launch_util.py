@@ -35,14 +35,15 @@ def parameter(graph: Graph, value: Value) -> Value | ParameterValue:
 
 def node(graph: Graph, spec: NodeSpec) -> Node:
     """``spec`` as a launch_ros Node: its parameter file
-    (``share/<package>/config/<config>.yaml``) first, then the graph's parameters."""
-    config = [FindPackageShare(spec.package), "/config/", *substitutions(spec.config), ".yaml"]
+    (``share/<package>/config/<param_file>.yaml``) first, then the graph's parameters."""
+    param_file = [FindPackageShare(spec.package), "/config/", *substitutions(spec.param_file),
+                  ".yaml"]  # fmt: skip
     return Node(
         package=spec.package,
         executable=substitutions(spec.executable),
         name=substitutions(spec.name),
         output="screen",
-        parameters=[config, {k: parameter(graph, v) for k, v in spec.parameters.items()}],
+        parameters=[param_file, {k: parameter(graph, v) for k, v in spec.parameters.items()}],
         remappings=[(substitutions(a), substitutions(b)) for a, b in spec.remappings],
         condition=IfCondition(LaunchConfiguration(spec.when)) if spec.when else None,
     )

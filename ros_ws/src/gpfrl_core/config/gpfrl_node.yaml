@@ -4,7 +4,7 @@
 #     tools/ros2run gpfrl_core gpfrl_node --ros-args --params-file <this file>
 #
 # A ROS parameter file, the only kind under config/: learner configurations are under
-# learners/, task files under tasks/ (which `config` names). `/**` applies the file to the node
+# learners/, task files under tasks/ (which `task_file` names). `/**` applies the file to the node
 # whatever its name and namespace. Like every node it also has the
 # rclpy parameters use_sim_time (false) and start_type_description_service (true).
 /**:
@@ -15,7 +15,7 @@
     task: khepera_avoidance
     # Task file (YAML): the learner configuration and the task's own settings. Empty: the
     # shipped share/gpfrl_core/tasks/<task>.yaml. Its task must be `task`.
-    config: ""
+    task_file: ""
     # true: learn online (critic and actor updates, exploration); false: freeze the policy and
     # only exploit it (a policy learned in the simulator, on the real robot).
     learning: true

@@ -1,7 +1,7 @@
 """The learning node: ``ros2 run gpfrl_core gpfrl_node``.
 
 It runs one task (parameter ``task``) with the GPFRL learner of that task's file (parameter
-``config``, default the shipped ``tasks/<task>.yaml``). What an observation means, the
+``task_file``, default the shipped ``tasks/<task>.yaml``). What an observation means, the
 rewards, failures and commands are the task's (``gpfrl_core.tasks``), the trials the runner's
 (``gpfrl_core.runner``); the node adds one adapter per task (``ADAPTERS``: topics, QoS and the
 conversion of messages to observations and of commands to messages):
@@ -201,7 +201,7 @@ class GpfrlSettings:
     """The node's parameters (``config/gpfrl_node.yaml``)."""
 
     task: str = param("khepera_avoidance", "the task", choices=TASKS)
-    config: str = param("", "task file (YAML); empty: the shipped file of the task")
+    task_file: str = param("", "task file (YAML); empty: the shipped file of the task")
     learning: bool = param(True, "false freezes the policy and only exploits it")
     policy_file: str = param("", "learned policy (.npz); empty: "
                              "$ROS_HOME/gpfrl/<task>_policy.npz")  # fmt: skip
@@ -221,12 +221,12 @@ class GpfrlNode(Node):
         self.learning = s.learning
         self.save_period = s.save_period
         try:
-            tf = load_task_file(s.config or task_file_path(s.task))
+            tf = load_task_file(s.task_file or task_file_path(s.task))
         except ConfigError as exc:
-            raise ParameterError(f"parameter 'config': {exc}") from exc
+            raise ParameterError(f"parameter 'task_file': {exc}") from exc
         if tf.task != s.task:
             raise ParameterError(
-                f"parameter 'config': the file is for task {tf.task!r}, not {s.task!r}"
+                f"parameter 'task_file': the file is for task {tf.task!r}, not {s.task!r}"
             )
         self.task_name = s.task
         self.policy_file = (

@@ -211,7 +211,7 @@ def test_the_node_s_settings_refuse_bad_values(values: dict, message: str) -> No
     ("param", "message"),
     [
         ("learning:=maybe", "parameter 'learning': must be true or false"),
-        ("config:=/nonexistent.yaml", "parameter 'config': /nonexistent.yaml: cannot read"),
+        ("task_file:=/nonexistent.yaml", "parameter 'task_file': /nonexistent.yaml: cannot read"),
     ],
 )
 def test_bad_parameters_are_refused_naming_the_parameter(
