@@ -12,7 +12,7 @@ FROM ros:jazzy-ros-base
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 ENV DEBIAN_FRONTEND=noninteractive
 
-# What the four package.xml files need at run time (tests/test_docker.py maps each
+# What the package.xml files need at run time (tests/test_docker.py maps each
 # exec_depend to one of these or to the base image) and colcon to build them. Not pinned: the
 # ROS apt repository keeps only the newest build of each package, so a pin would break the
 # build at the next sync.
