@@ -107,7 +107,7 @@ def started_with(spec: NodeSpec) -> dict[str, Any]:
     graph's (as the demo passes them)."""
     from ament_index_python.packages import get_package_share_directory
 
-    path = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.config}.yaml"
+    path = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.param_file}.yaml"
     values = dict(yaml.safe_load(path.read_text())["/**"]["ros__parameters"])
     values.update(spec.parameters)
     return values
@@ -136,4 +136,4 @@ def test_the_loop_runs_the_demo_graphs_settings(ros_workspace: Path) -> None:
     for name in ("ir_full_scale", "max_wheel_speed", "speed_factor", "command_timeout",
                  "reconnect_max_interval", "lockstep"):  # fmt: skip
         assert getattr(loop, name) == driver[name], name
-    assert (node["task"], node["config"], node["learning"]) == ("khepera_avoidance", "", True)
+    assert (node["task"], node["task_file"], node["learning"]) == ("khepera_avoidance", "", True)
