@@ -77,7 +77,9 @@ def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
     # every control period's pose (sim/pose after each N), to 1e-9 m and rad
     stamps = [round(c.time * 1e9) for c in cycles]
     assert all(s in poses for s in stamps[20:]), "the recording misses poses"  # fmt: skip
-    assert set(poses) <= {0, *stamps}, "the graph advanced other times than the loop"
+    # no other advance in between (the graph may answer a last N or two while it stops)
+    within = {t for t in poses if t <= stamps[-1]}
+    assert within <= {0, *stamps}, "the graph advanced other times than the loop"
     compared = 0
     for k, (stamp, c) in enumerate(zip(stamps, cycles, strict=True)):
         if stamp in poses:
