@@ -30,6 +30,7 @@ import numpy as np
 from benchmarks.common import Progress, announce, parser, pyplot, write_results
 from benchmarks.gridworld_loop import ORDERS, fuzzy_variant
 from benchmarks.gridworld_loop import play as gpfrl_play
+from benchmarks.gridworld_plays import Play
 from benchmarks.tabular import METHODS
 from benchmarks.tabular import play as tabular_play
 from gpfrl_core import load_config
@@ -107,6 +108,10 @@ def run_method(
     g = gridworld.GridParams(slip=setting.slip)
     steps = np.zeros((plays, setting.trials), dtype=np.int64)
     starts = np.zeros((plays, setting.trials), dtype=np.int64)
+
+    def play(p: int) -> Play:
+        return Play(setting.random_starts, MAX_STEPS, *rngs(seed, index, p), steps[p], starts[p])
+
     cut = 0
     dead = 0
     if name in GPFRL_METHODS:
@@ -115,11 +120,7 @@ def run_method(
         params = make_params(cfg)
         for p in range(plays):
             state = make_state(cfg)
-            rng, rng_env = rngs(seed, index, p)
-            cut += gpfrl_play(
-                params, state, g, setting.random_starts, ORDERS[order], zero_p, MAX_STEPS,
-                matlab_max, rng, rng_env, steps[p], starts[p],
-            )  # fmt: skip
+            cut += gpfrl_play(params, state, g, ORDERS[order], zero_p, matlab_max, play(p))
             dead += int(np.isnan(state.w).all(axis=0).sum())
             progress.update(done + p + 1, f"{setting.name} {name}")
         extra = {"alpha": cfg.actor.alpha, "beta_prime": cfg.critic.beta,
@@ -127,11 +128,7 @@ def run_method(
     else:
         kind, greedy = TABULAR_METHODS[name]
         for p in range(plays):
-            rng, rng_env = rngs(seed, index, p)
-            cut += tabular_play(
-                kind, g, setting.alpha, GAMMA, setting.epsilon, greedy, setting.random_starts,
-                MAX_STEPS, rng, rng_env, steps[p], starts[p],
-            )  # fmt: skip
+            cut += tabular_play(kind, g, setting.alpha, GAMMA, setting.epsilon, greedy, play(p))
             progress.update(done + p + 1, f"{setting.name} {name}")
         extra = {"alpha": setting.alpha, "epsilon": setting.epsilon, "gamma": GAMMA}
     return {"steps": steps, "starts": starts, "cut_trials": cut, **extra}

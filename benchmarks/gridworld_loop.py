@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from benchmarks.gridworld_plays import Play
 from gpfrl_core import actor, exploration, load_config
 from gpfrl_core.config import LearnerConfig
 from gpfrl_core.jit import kernel
@@ -63,18 +63,12 @@ def play(
     c: Params,
     s: State,
     g: gridworld.GridParams,
-    random_starts: bool,
     order: int,
     zero_p_at_start: bool,
-    max_steps: int,
     matlab_max: bool,
-    rng: np.random.Generator,
-    rng_env: np.random.Generator,
-    steps_out: NDArray[np.int64],
-    starts_out: NDArray[np.int64],
+    t: Play,
 ) -> int:
-    """One play of ``steps_out.shape[0]`` trials on a learner ``s``; returns the trials cut
-    at ``max_steps`` (appendix A has no limit).
+    """One play ``t`` on a learner ``s``; returns the trials cut at ``t.max_steps``.
 
     ``ORDER_APPENDIX_A`` reproduces appendix A's step: act in cell s_t, move, then learn with
     rbar = r + gamma v(s_t) - v(s_{t-1}) credited to s_t (the predictions taken before the
@@ -83,17 +77,13 @@ def play(
     appendix A clears p; otherwise p(t-1) is the start cell's prediction (the core's reset).
     ``ORDER_NEXT`` is the core's usual order: observe s_{t+1} (terminal at the goal).
     ``matlab_max`` selects with :func:`act_matlab` instead of the core's ``act_kernel``.
-    ``starts_out[i]`` receives the 0-based start state of trial i, ``steps_out[i]`` its steps.
     """
     raw = np.zeros(2)
     r = np.zeros(s.p.shape[0])
     cut = 0
-    for trial in range(steps_out.shape[0]):
-        if random_starts:
-            m, n = gridworld.random_start(g, rng_env)
-        else:
-            m, n = g.start_m, g.start_n
-        starts_out[trial] = gridworld.state_index(m, n, g.size)
+    for trial in range(t.steps_out.shape[0]):
+        m, n = gridworld.trial_start(g, t.random_starts, t.rng_env)
+        t.starts_out[trial] = gridworld.state_index(m, n, g.size)
         raw[0] = m
         raw[1] = n
         reset_kernel(c, s, raw)
@@ -101,9 +91,9 @@ def play(
             s.p_old[:] = 0.0
         steps = 0
         done = False
-        while not done and steps < max_steps:
-            a = act_matlab(c, s, rng) if matlab_max else act_kernel(c, s, rng)
-            m_new, n_new, reward, done = gridworld.step(m, n, a, g, rng_env)
+        while not done and steps < t.max_steps:
+            a = act_matlab(c, s, t.rng) if matlab_max else act_kernel(c, s, t.rng)
+            m_new, n_new, reward, done = gridworld.step(m, n, a, g, t.rng_env)
             r[:] = 0.0
             r[a] = reward
             steps += 1
@@ -119,7 +109,7 @@ def play(
             m, n = m_new, n_new
         if not done:
             cut += 1
-        steps_out[trial] = steps
+        t.steps_out[trial] = steps
     return cut
 
 

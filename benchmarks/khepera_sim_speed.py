@@ -44,12 +44,22 @@ def speeds(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.hstack([forward - turn, forward + turn])
 
 
-def run_simulator(world_name: str, seed: int, seconds: float, label: str) -> dict:
-    sim = KheperaSim(load_world(world_name), seed=seed)
-    rng = np.random.default_rng(seed)
+def plan(seed: int, seconds: float) -> tuple[int, int, np.ndarray]:
+    """A run's steps, the steps of one one-second segment, and every segment's wheel speeds."""
     steps = round(seconds / STEP)
     per_segment = round(1.0 / STEP)
-    table = speeds(rng, steps // per_segment + 1)
+    return steps, per_segment, speeds(np.random.default_rng(seed), steps // per_segment + 1)
+
+
+def figures(steps: int, wall: float, collisions: int) -> dict:
+    """What a run of ``steps`` steps in ``wall`` seconds reports."""
+    return {"steps": steps, "wall_s": wall, "sim_s": steps * STEP, "collisions": collisions,
+            "real_time_factor": steps * STEP / wall, "us_per_step": wall / steps * 1e6}  # fmt: skip
+
+
+def run_simulator(world_name: str, seed: int, seconds: float, label: str) -> dict:
+    sim = KheperaSim(load_world(world_name), seed=seed)
+    steps, per_segment, table = plan(seed, seconds)
     sim.step(STEP), sim.sense()  # compile (or load the cache) outside the timing
     sim.reset()
     progress = Progress(label, steps)
@@ -63,17 +73,14 @@ def run_simulator(world_name: str, seed: int, seconds: float, label: str) -> dic
         total += int(sim.sense()[3])
     wall = time.perf_counter() - t0
     progress.update(steps)
-    return {"steps": steps, "wall_s": wall, "sim_s": steps * STEP, "collisions": sim.collisions,
-            "real_time_factor": steps * STEP / wall, "us_per_step": wall / steps * 1e6}  # fmt: skip
+    return figures(steps, wall, sim.collisions)
 
 
 def run_protocol(world_name: str, seed: int, seconds: float, label: str) -> dict:
     sim = KheperaSim(load_world(world_name), seed=seed)
     server = ProtocolServer(sim, before_sensing=lambda: sim.step(STEP))
-    rng = np.random.default_rng(seed)
-    steps = round(seconds / STEP)
-    per_segment = round(1.0 / STEP)
-    table = speeds(rng, steps // per_segment + 1).round().astype(int)
+    steps, per_segment, table = plan(seed, seconds)
+    table = table.round().astype(int)
     server.feed(encode_read_ir())
     sim.reset()
     progress = Progress(label, steps)
@@ -88,8 +95,7 @@ def run_protocol(world_name: str, seed: int, seconds: float, label: str) -> dict
     wall = time.perf_counter() - t0
     progress.update(steps)
     assert server.errors == 0 and replies == steps + (steps + per_segment - 1) // per_segment
-    return {"steps": steps, "wall_s": wall, "sim_s": steps * STEP, "collisions": sim.collisions,
-            "real_time_factor": steps * STEP / wall, "us_per_step": wall / steps * 1e6}  # fmt: skip
+    return figures(steps, wall, sim.collisions)
 
 
 def plot(results: dict, path) -> None:

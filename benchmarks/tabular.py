@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from benchmarks.gridworld_plays import Play
 from gpfrl_core.jit import kernel
 from gpfrl_sim.plants import gridworld
 
@@ -76,15 +77,10 @@ def play(
     gamma: float,
     epsilon: float,
     greedy_as_printed: bool,
-    random_starts: bool,
-    max_steps: int,
-    rng: np.random.Generator,
-    rng_env: np.random.Generator,
-    steps_out: NDArray[np.int64],
-    starts_out: NDArray[np.int64],
+    t: Play,
 ) -> int:
-    """One play of ``steps_out.shape[0]`` trials of method ``kind`` from fresh values; returns
-    the trials cut at ``max_steps``. ``starts_out`` and ``steps_out`` as in the GPFRL loop."""
+    """One play ``t`` of method ``kind`` from fresh values; returns the trials cut at
+    ``t.max_steps``."""
     cells = g.size * g.size
     goal = gridworld.state_index(g.goal_m, g.goal_n, g.size)
     V = np.zeros(cells)
@@ -92,32 +88,29 @@ def play(
     Q = np.zeros((cells, 4))
     choices = np.zeros(4)
     cut = 0
-    for trial in range(steps_out.shape[0]):
-        if random_starts:
-            m, n = gridworld.random_start(g, rng_env)
-        else:
-            m, n = g.start_m, g.start_n
+    for trial in range(t.steps_out.shape[0]):
+        m, n = gridworld.trial_start(g, t.random_starts, t.rng_env)
         s = gridworld.state_index(m, n, g.size)
-        starts_out[trial] = s
+        t.starts_out[trial] = s
         steps = 0
         done = False
         a = 0
         if kind == ACTION_SARSA:
-            a = choose(Q[s], epsilon, False, rng)
-        while not done and steps < max_steps:
+            a = choose(Q[s], epsilon, False, t.rng)
+        while not done and steps < t.max_steps:
             steps += 1
             if kind < ACTION_SARSA:  # appendix A's value grid
                 neighbour_values(V, m, n, g.size, choices)
                 greedy = greedy_as_printed and kind == VALUE_Q
-                a = choose(choices, epsilon, greedy, rng)
-                m, n, _, done = gridworld.step(m, n, a, g, rng_env)
+                a = choose(choices, epsilon, greedy, t.rng)
+                m, n, _, done = gridworld.step(m, n, a, g, t.rng_env)
                 s_new = gridworld.state_index(m, n, g.size)
                 target = np.max(choices) if kind == VALUE_Q else V[s_new]
                 V[s] += alpha * (gamma * target - V[s])
             else:
                 if kind == ACTION_Q:
-                    a = choose(Q[s], epsilon, False, rng)
-                m, n, _, done = gridworld.step(m, n, a, g, rng_env)
+                    a = choose(Q[s], epsilon, False, t.rng)
+                m, n, _, done = gridworld.step(m, n, a, g, t.rng_env)
                 s_new = gridworld.state_index(m, n, g.size)
                 a_new = 0
                 if done:
@@ -125,12 +118,12 @@ def play(
                 elif kind == ACTION_Q:
                     target = gamma * np.max(Q[s_new])
                 else:
-                    a_new = choose(Q[s_new], epsilon, False, rng)
+                    a_new = choose(Q[s_new], epsilon, False, t.rng)
                     target = gamma * Q[s_new, a_new]
                 Q[s, a] += alpha * (target - Q[s, a])
                 a = a_new
             s = s_new
         if not done:
             cut += 1
-        steps_out[trial] = steps
+        t.steps_out[trial] = steps
     return cut

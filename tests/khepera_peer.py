@@ -33,6 +33,9 @@ from khepera3.protocol import Command, format_reply
 #: (``b""`` for silence), or None for the normal answer.
 Script = Callable[[bytes], bytes | None]
 
+#: A proximity reading for tests: near and far, the 12-bit maximum 4095, zero.
+SAMPLE_IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
+
 
 class KheperaPeer(RobotSide):
     """The robot's side of a pseudo-terminal, answering in a background thread."""

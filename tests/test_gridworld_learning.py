@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmarks import gridworld_loop as loop
+from benchmarks.gridworld_plays import Play
 from gpfrl_core import load_config
 from gpfrl_core.config import shipped_learner
 from gpfrl_core.learner import make_params, make_state
@@ -25,10 +26,8 @@ def _play(
     for p in range(plays):
         rng = np.random.Generator(np.random.PCG64([99, p, 0]))
         rng_env = np.random.Generator(np.random.PCG64([99, p, 1]))
-        cut = loop.play(
-            params, make_state(cfg), g, random_starts, loop.ORDER_APPENDIX_A, True, 5000,
-            True, rng, rng_env, steps[p], starts[p],
-        )  # fmt: skip
+        play = Play(random_starts, 5000, rng, rng_env, steps[p], starts[p])
+        cut = loop.play(params, make_state(cfg), g, loop.ORDER_APPENDIX_A, True, True, play)
         assert cut == 0
     optimum = np.abs(starts // 10 - 4) + np.abs(starts % 10 - 5)
     return steps.mean(axis=0), optimum.mean(axis=0)

@@ -113,22 +113,34 @@ def _plant_qos() -> Any:
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 
 
-def test_cartpole_task_ends_a_trial_on_failure(
-    node_factory: Any, ros_process: Any, tmp_path: Path
-) -> None:
+def _plant_io(
+    node_factory: Any, ros_process: Any, tmp_path: Path, plant: str, command: str
+) -> tuple[str, Any, Any, list, list]:
+    """The node on ``task:=plant`` in a fresh namespace, and a node there that plays the
+    plant: its ``plant/state`` publisher, and what it heard on ``plant/command`` and
+    ``gpfrl/trial``. Returns (namespace, io node, state publisher, commands, trials)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, UInt64
 
     ns = f"/t{uuid.uuid4().hex[:8]}"
-    _start(ros_process, ns, tmp_path / "cp.npz", "task:=cartpole")
-    io = node_factory("cartpole_io", namespace=ns)
-    forces: list = []
+    _start(ros_process, ns, tmp_path / f"{plant}.npz", f"task:={plant}")
+    io = node_factory(f"{plant}_io", namespace=ns)
+    commands: list = []
     trials: list = []
-    io.create_subscription(Float64, "cartpole/force", forces.append, 10)
+    io.create_subscription(Float64, f"{plant}/{command}", commands.append, 10)
     io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
-    pub = io.create_publisher(JointState, "cartpole/state", _plant_qos())
-    wait_for_subscriber(io, f"{ns}/cartpole/state")
-    wait_for_publisher(io, f"{ns}/cartpole/force")
+    state_pub = io.create_publisher(JointState, f"{plant}/state", _plant_qos())
+    wait_for_subscriber(io, f"{ns}/{plant}/state")
+    wait_for_publisher(io, f"{ns}/{plant}/{command}")
+    return ns, io, state_pub, commands, trials
+
+
+def test_cartpole_task_ends_a_trial_on_failure(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from sensor_msgs.msg import JointState
+
+    _, _, pub, forces, trials = _plant_io(node_factory, ros_process, tmp_path, "cartpole", "force")
     upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
     wait_for(lambda: pub.publish(upright) or forces, timeout=10, what="a force")
     fallen = JointState(name=["cart", "pole"], position=[0.0, 0.3], velocity=[0.0, 1.0])
@@ -146,20 +158,14 @@ def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, UInt64
 
-    ns = f"/t{uuid.uuid4().hex[:8]}"
-    _start(ros_process, ns, tmp_path / "dc.npz", "task:=dc_motor")
-    io = node_factory("dc_motor_io", namespace=ns)
-    volts: list = []
-    trials: list = []
+    ns, io, state_pub, volts, trials = _plant_io(
+        node_factory, ros_process, tmp_path, "dc_motor", "voltage"
+    )
     steps: list = []
-    io.create_subscription(Float64, "dc_motor/voltage", volts.append, 10)
-    io.create_subscription(UInt64, "gpfrl/trial", trials.append, 10)
     io.create_subscription(UInt64, "gpfrl/step", steps.append, 10)
     ref_pub = io.create_publisher(Float64, "dc_motor/reference", _plant_qos())
-    state_pub = io.create_publisher(JointState, "dc_motor/state", _plant_qos())
-    wait_for_subscriber(io, f"{ns}/dc_motor/state")
     wait_for_subscriber(io, f"{ns}/dc_motor/reference")
-    wait_for_publisher(io, f"{ns}/dc_motor/voltage")
+    wait_for_publisher(io, f"{ns}/gpfrl/step")
 
     def plant(t: float, angle: float) -> None:
         """What dc_motor_sim publishes per step: the reference, then the state (stamp: t)."""

@@ -16,16 +16,8 @@ from hypothesis import strategies as st
 
 from khepera3.protocol import Firmware, IrReply, ReplyError, WheelSpeeds, WrongFieldCount
 from khepera_driver.client import KheperaClient, LinkDown, LinkTimeout
+from tests.khepera_peer import SAMPLE_IR as IR
 from tests.khepera_peer import KheperaPeer
-
-IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
-
-
-@pytest.fixture
-def peer(tmp_path: Path) -> Iterator[KheperaPeer]:
-    with KheperaPeer(link=tmp_path / "rfcomm0") as robot:
-        robot.ir = list(IR)
-        yield robot
 
 
 @pytest.fixture

@@ -20,18 +20,11 @@ import pytest
 from gpfrl_ros import ParameterError, specs, validate
 from khepera3 import protocol, robot
 from khepera_driver.node import DriverSettings
+from tests.khepera_peer import SAMPLE_IR as IR
 from tests.khepera_peer import KheperaPeer
 from tests.rosfixtures import wait_for, wait_for_publisher, wait_for_subscriber
 
-IR = [3983, 10, 0, 420, 1093, 4095, 7, 800, 12, 301, 302]
 FAST = {"rate_hz": 50.0, "request_timeout": 0.05}
-
-
-@pytest.fixture
-def peer(tmp_path: Path) -> Iterator[KheperaPeer]:
-    with KheperaPeer(link=tmp_path / "rfcomm0") as robot_:
-        robot_.ir = list(IR)
-        yield robot_
 
 
 @pytest.fixture

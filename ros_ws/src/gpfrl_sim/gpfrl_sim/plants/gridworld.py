@@ -128,6 +128,14 @@ def random_start(p: GridParams, rng: np.random.Generator) -> tuple[int, int]:
     return k // p.size + 1, k % p.size + 1
 
 
+@kernel
+def trial_start(p: GridParams, random_starts: bool, rng: np.random.Generator) -> tuple[int, int]:
+    """A trial's start cell: :func:`random_start` if ``random_starts``, else ``p``'s start."""
+    if random_starts:
+        return random_start(p, rng)
+    return p.start_m, p.start_n
+
+
 def expected_optimal_steps(p: GridParams) -> np.ndarray:
     """Expected steps to the goal from every cell under the best policy (value iteration on
     the slipping grid; the Manhattan distance when ``slip`` = 0), shape ``(size, size)``."""
