@@ -162,9 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_ylabel("runs")
     ax.set_title(f"AHC (162 boxes): {len(ok)}/{args.runs} runs learned, "
                  f"mean {results['mean_trials'] or float('nan'):.1f} trials")  # fmt: skip
-    fig.tight_layout()
-    fig.savefig(args.out / "trials.png", dpi=120)
-    plt.close(fig)
+    common.save_figure(fig, args.out / "trials.png")
     print(f"ahc_cartpole: {len(ok)}/{args.runs} runs learned; trials mean "
           f"{results['mean_trials']}, min {results['min_trials']}, max {results['max_trials']}; "
           f"{wall:.1f} s; wrote {path}")  # fmt: skip

@@ -222,9 +222,7 @@ def plot_distribution(summary: dict[str, Any], name: str, path: Path) -> None:
     ax.set_title(f"Fig. 6.24 protocol, {summary['runs']} runs: {summary['failed_runs']} failed, "
                  f"{summary['diverged_runs']} NaN")  # fmt: skip
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 def plot_table(table: list[list[float]], name: str, path: Path) -> None:
@@ -240,9 +238,7 @@ def plot_table(table: list[list[float]], name: str, path: Path) -> None:
         ax.text(j, i, f"{table[i][j]:.2f}", ha="center", va="center", fontsize=9)
     ax.set_title(f"Table 6.8: P(positive force), {name}", fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 def plot_sweeps(sweeps: dict[str, Any], path: Path) -> None:
@@ -260,9 +256,7 @@ def plot_sweeps(sweeps: dict[str, Any], path: Path) -> None:
             axes[row, col].set_ylabel(what)
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Fig. 6.25-6.28: sweeps of alpha and beta", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    common.save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

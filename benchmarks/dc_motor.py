@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from benchmarks import dc_motor_loop as task
-from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
 from gpfrl_core import GPFRL
 from gpfrl_core.config import LearnerConfig
 from gpfrl_core.jit import JIT_ENABLED
@@ -248,9 +248,7 @@ def plot_response(log: NDArray[np.float64], title: str, path: Path) -> None:
     zoom.axhline(0.0, color="k", lw=0.5)
     zoom.set_xlabel("time (s)")
     zoom.set_ylabel("error (deg), last 1.5 s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_trials(summaries: dict[str, dict[str, Any]], max_trials: int, path: Path) -> None:
@@ -266,9 +264,7 @@ def plot_trials(summaries: dict[str, dict[str, Any]], max_trials: int, path: Pat
     ax.set_ylabel(f"trials to learn (not learned: {max_trials})")
     ax.set_yscale("log")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_probabilities(tables: dict[str, NDArray[np.float64]], path: Path) -> None:

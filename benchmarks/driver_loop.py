@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
 from khepera3.protocol import format_reply, parse_command
 from khepera_driver.client import KheperaClient
 from tests.khepera_peer import KheperaPeer
@@ -169,9 +169,7 @@ def plot(results: dict[str, Any], path: Path) -> None:
     bx.set_ylabel("round trip (ms)")
     bx.set_title("round trips, no added latency")
     bx.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

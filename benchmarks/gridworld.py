@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
 from benchmarks.gridworld_loop import ORDERS, fuzzy_variant
 from benchmarks.gridworld_loop import play as gpfrl_play
 from benchmarks.gridworld_plays import Play
@@ -184,9 +184,7 @@ def plot(out: Path, setting: Setting, results: dict[str, Any], methods: tuple[st
     ax2.set(xlabel="trial", ylabel="std of steps over plays",
             title=f"{setting.name}: std (cf. Fig. {setting.figures.split('/')[1]})")  # fmt: skip
     ax1.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / f"gridworld_{setting.name}{suffix}.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / f"gridworld_{setting.name}{suffix}.png", dpi=110)
 
 
 def main() -> None:

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
 from gpfrl_core.jit import JIT_ENABLED
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim
@@ -111,9 +111,7 @@ def plot(results: dict, path) -> None:
     ax.set_xlabel("simulated s per wall s (11 sensors, 20 ms step, one core)")
     ax.set_title("Simulated Khepera III speed")
     ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -100,9 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_xlabel("ir/proximity -> wheel_cmd (ms)")
     ax.set_ylabel("messages")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(args.out / "node_latency.png", dpi=120)
-    plt.close(fig)
+    common.save_figure(fig, args.out / "node_latency.png")
     print(f"node_latency: {n}/{args.messages} answered; median {median:.2f} ms, p95 "
           f"{results['p95_ms']:.2f} ms, max {results['max_ms']:.2f} ms; wrote {path}")  # fmt: skip
     return 0

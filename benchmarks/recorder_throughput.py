@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import Progress, announce, parser, pyplot, write_results
+from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
 
 REPO = Path(__file__).resolve().parents[1]
 RECORD = REPO / "ros_ws" / "install" / "gpfrl_bringup" / "lib" / "gpfrl_bringup" / "mcap_record"
@@ -251,10 +251,8 @@ def plot(points: list[dict[str, Any]], payloads: list[str], path: Path) -> None:
     for ax in (ax1, ax2):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -46,16 +46,13 @@ class CartPoleNode(PlantNode):
         self.spread = s.reset_spread
         self.plant = CartPole(_DEFAULTS._replace(tau=tau, force_max=s.force_max), seed=s.seed)
         self.period = tau
+        self.command_max = self.plant.params.force_max
         self.plant.reset(spread=self.spread)
         self.failures = 0
         self.applied = 0.0
         self.state_pub = self.create_publisher(JointState, "cartpole/state", STATE_QOS)
         self.failures_pub = self.create_publisher(UInt32, "cartpole/failures", STATE_QOS)
         self.start()
-
-    def limit(self, value: float) -> float:
-        f = self.plant.params.force_max
-        return min(max(value, -f), f)
 
     def plant_step(self, command: float, n: int) -> None:
         self.applied = command

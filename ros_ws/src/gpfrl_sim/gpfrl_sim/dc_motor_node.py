@@ -52,13 +52,10 @@ class DCMotorNode(PlantNode):
         self.plant = DCMotor(params, control_every=s.control_every)
         self.plant.reset()
         self.period = self.plant.period
+        self.command_max = self.plant.params.v_max
         self.state_pub = self.create_publisher(JointState, "dc_motor/state", STATE_QOS)
         self.ref_pub = self.create_publisher(Float64, "dc_motor/reference", STATE_QOS)
         self.start()
-
-    def limit(self, value: float) -> float:
-        v = self.plant.params.v_max
-        return min(max(value, -v), v)
 
     def plant_step(self, command: float, n: int) -> None:
         p = self.plant

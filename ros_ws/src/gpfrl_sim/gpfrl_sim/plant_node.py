@@ -45,11 +45,12 @@ class PlantSettings:
 
 class PlantNode(Node):
     """Base of the plant nodes: subclasses pass their settings class, set ``period`` and
-    implement ``plant_step``, ``publish_state`` and the command's limit."""
+    ``command_max`` and implement ``plant_step`` and ``publish_state``."""
 
     command_topic = ""
     command_unit = ""
     period = 0.0  # simulated seconds per plant step
+    command_max = math.inf  # commands are clamped to [-command_max, command_max]
 
     def __init__(self, name: str, settings: type[PlantSettings]) -> None:
         super().__init__(name)
@@ -91,7 +92,7 @@ class PlantNode(Node):
                                       f"{value} ({self.refused} refused so far)",
                                       throttle_duration_sec=1.0)  # fmt: skip
             return
-        self.command = self.limit(value)
+        self.command = min(max(value, -self.command_max), self.command_max)
         if self.lockstep:
             self.advance(1)
 
@@ -111,9 +112,6 @@ class PlantNode(Node):
             self.clock_pub.publish(Clock(clock=self.stamp()))
 
     # --- for the subclasses ---------------------------------------------------------------
-
-    def limit(self, value: float) -> float:
-        raise NotImplementedError
 
     def plant_step(self, command: float, n: int) -> None:
         raise NotImplementedError
