@@ -2,7 +2,7 @@
 collisions ending after about 16 s; section 6.2.2.4, Fig. 6.22) over seeds and worlds.
 
 Each run is the ROS graph of ``make demo`` in one process
-(``gpfrl_sim.khepera.in_process``): the simulator's protocol server advancing one 50 ms control
+(``gpfrl_bringup.in_process``): the simulator's protocol server advancing one 50 ms control
 period per ``N`` in its 20 ms steps, the driver's own lock-step cycle (wheel speeds in whole
 firmware units, readings as the float32 ``ir/proximity`` carries them) and the learning node's
 task (``gpfrl_core.tasks.KheperaAvoidance``: eq. 6.3 regions, rewards, eq. 6.7 wheel speeds)
@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from benchmarks import common
+from gpfrl_bringup.in_process import GraphSettings, KheperaInProcess
 from gpfrl_core.tasks import TaskFile, load_task_file, shipped_task_file
-from gpfrl_sim.khepera.in_process import GraphSettings, KheperaInProcess
 
 PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning step, command)
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}

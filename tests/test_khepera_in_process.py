@@ -1,4 +1,4 @@
-"""The in-process Khepera loop (``gpfrl_sim.khepera.in_process``, what
+"""The in-process Khepera loop (``gpfrl_bringup.in_process``, what
 ``benchmarks/khepera_learning.py`` runs) follows the same path as the ROS graph of ``make demo``
 for the same seed: the same poses at every control period, the same collisions, the same number
 of learning steps and the same learned state."""
@@ -63,9 +63,9 @@ def recorded(out: Path) -> tuple[dict[int, tuple[float, float, float]], list[int
 
 
 def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
+    from gpfrl_bringup.in_process import KheperaInProcess
     from gpfrl_core import GPFRL
     from gpfrl_core.learner import STATE_FIELDS
-    from gpfrl_sim.khepera.in_process import KheperaInProcess
 
     poses, collisions = recorded(demo_run)
     graph = GPFRL.load(demo_run / "policy.npz")  # saved when the graph stopped
@@ -118,7 +118,7 @@ def started_with(spec: NodeSpec) -> dict[str, Any]:
 def test_the_loop_runs_the_demo_graphs_settings(ros_workspace: Path) -> None:
     """The loop's settings are what the demo's graph gives each node."""
     from gpfrl_bringup.graphs import khepera_sim
-    from gpfrl_sim.khepera.in_process import GraphSettings
+    from gpfrl_bringup.in_process import GraphSettings
     from gpfrl_sim.khepera.robot_sim import KheperaSimParams
 
     graph = khepera_sim()

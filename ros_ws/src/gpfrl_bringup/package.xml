@@ -24,6 +24,8 @@
   <exec_depend>gpfrl_core</exec_depend>
   <exec_depend>gpfrl_sim</exec_depend>
   <exec_depend>khepera_driver</exec_depend>
+  <exec_depend>khepera3</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>

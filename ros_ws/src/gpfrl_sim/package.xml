@@ -10,7 +10,6 @@
   <exec_depend>gpfrl_core</exec_depend>
   <exec_depend>gpfrl_ros</exec_depend>
   <exec_depend>khepera3</exec_depend>
-  <exec_depend>khepera_driver</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
