@@ -116,7 +116,7 @@ def run_schedule(
     for i in range(n_refs):
         trials_at[i] = -1
     state = np.zeros(3)
-    m = np.zeros(7)
+    m = np.zeros(performance.N_SLOTS)
     performance.begin_trial(m)
     x = np.zeros(2)
     r = np.zeros(1)

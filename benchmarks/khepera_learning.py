@@ -171,9 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.set_title(f"{w}: mean of {args.seeds} runs")
         ax.set_xlabel("simulated minute")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(args.out / "khepera_learning.png", dpi=110)
-    plt.close(fig)
+    common.save_figure(fig, args.out / "khepera_learning.png", dpi=110)
     print(f"khepera_learning: wrote {path} and khepera_learning.png")
     return 0
 

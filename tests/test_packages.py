@@ -35,10 +35,8 @@ NOT_ON_PYPI = {"launch", "launch_ros"}
 # The repository's own packages (the test fixtures, the benchmarks), not ROS packages.
 REPO_MODULES = {"tests", "benchmarks"}
 
-pytestmark = [
-    pytest.mark.parametrize("package", PACKAGES),
-    pytest.mark.usefixtures("ros_workspace"),
-]
+pytestmark = pytest.mark.usefixtures("ros_workspace")
+each_package = pytest.mark.parametrize("package", PACKAGES)
 
 
 def _site_packages(package: str) -> Path:
@@ -46,6 +44,7 @@ def _site_packages(package: str) -> Path:
     return INSTALL / package / "lib" / version / "site-packages"
 
 
+@each_package
 def test_manifest_matches_setup_py(package):
     manifest = parse_package(SRC / package)
     assert manifest.name == package
@@ -56,6 +55,7 @@ def test_manifest_matches_setup_py(package):
     assert (dist.metadata["Name"], dist.version) == (manifest.name, manifest.version)
 
 
+@each_package
 def test_runtime_dependencies_are_in_the_environment(package):
     manifest = parse_package(SRC / package)
     keys = {dep.name for dep in manifest.exec_depends} - NOT_ON_PYPI
@@ -127,6 +127,7 @@ def needed_keys(package: str) -> tuple[dict[str, set[Path]], dict[str, set[Path]
     return run, test
 
 
+@each_package
 def test_the_manifest_declares_what_the_package_imports_and_starts(package):
     """Every module the package's files import and every package its launch files start is
     an exec_depend (or depend) of its package.xml; what only its tests import may be a
@@ -141,7 +142,7 @@ def test_the_manifest_declares_what_the_package_imports_and_starts(package):
     assert not missing_tests, f"{package}/package.xml: no test_depend for {missing_tests}"
 
 
-def test_the_manifest_check_sees_imports_and_started_packages(tmp_path, package):
+def test_the_manifest_check_sees_imports_and_started_packages(tmp_path):
     """The check itself: lazy, dotted and launch-started dependencies count; the standard
     library, relative and optional imports do not."""
     probe = tmp_path / "probe.launch.py"
@@ -157,6 +158,7 @@ def test_the_manifest_check_sees_imports_and_started_packages(tmp_path, package)
                                        "extra_pkg"}  # fmt: skip
 
 
+@each_package
 def test_install_space_holds_the_package(package, tmp_path):
     share = INSTALL / package / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / package).is_file()

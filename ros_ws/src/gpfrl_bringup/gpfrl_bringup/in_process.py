@@ -35,10 +35,9 @@ from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import World, load_world
 from khepera3 import protocol
-from khepera3.framing import LineFramer
-from khepera3.protocol import Firmware, IrReply, Reply, ReplyError, WheelSpeeds
+from khepera3.protocol import IrReply, Reply
 from khepera3.robot import ir_proximity
-from khepera_driver.client import LinkDown, LinkError, LinkTimeout
+from khepera_driver.client import KheperaCommands, LinkDown, LinkTimeout
 from khepera_driver.cycle import DriverCycle
 
 
@@ -63,7 +62,7 @@ class GraphSettings:
     lockstep: bool = True
 
 
-class ServerLink:
+class ServerLink(KheperaCommands):
     """The driver cycle's link (:class:`khepera_driver.cycle.Link`) to a
     :class:`ProtocolServer` in this process: each request is the command line the serial
     client writes, answered at once; the reply is cut and parsed as the client does."""
@@ -71,7 +70,6 @@ class ServerLink:
     def __init__(self, server: ProtocolServer) -> None:
         self.server = server
         self._open = False
-        self._framer = LineFramer()
 
     @property
     def is_open(self) -> bool:
@@ -88,36 +86,10 @@ class ServerLink:
         when closed, :class:`LinkTimeout` for no reply, a ``ReplyError`` for a bad one."""
         if not self._open:
             raise LinkDown("the in-process link is not open")
-        self._framer.clear()
-        lines = self._framer.feed(b"".join(self.server.feed(command)))
-        if not lines:
+        replies = self.server.feed(command)  # whole lines, each with its CR LF
+        if not replies:
             raise LinkTimeout(f"no reply to {command!r}")
-        return protocol.parse_reply(lines[0], expect)
-
-    def firmware(self) -> Firmware:
-        reply = self.request(protocol.encode_firmware(), "b")
-        assert isinstance(reply, Firmware)
-        return reply
-
-    def read_ir(self) -> IrReply:
-        reply = self.request(protocol.encode_read_ir(), "n")
-        assert isinstance(reply, IrReply)
-        return reply
-
-    def read_speeds(self) -> WheelSpeeds:
-        reply = self.request(protocol.encode_read_speed(), "e")
-        assert isinstance(reply, WheelSpeeds)
-        return reply
-
-    def set_speeds(self, left: int, right: int) -> None:
-        self.request(protocol.encode_set_speed(left, right), "d")
-
-    def stop(self) -> bool:
-        try:
-            self.set_speeds(0, 0)
-        except (LinkError, ReplyError):
-            return False
-        return True
+        return protocol.parse_reply(replies[0], expect)
 
 
 @dataclass
@@ -125,9 +97,9 @@ class _Published:
     """What the driver's cycle reports (:class:`khepera_driver.cycle.CycleEvents`): the last
     wheel_speed and ir/proximity messages' contents, and the log lines."""
 
+    full_scale: float
     wheels: NDArray[np.float64] | None = None
     proximity: NDArray[np.float32] | None = None
-    full_scale: float = 4000.0
     log: list[str] = field(default_factory=list)
 
     def publish_speeds(self, left: float, right: float) -> None:
@@ -148,13 +120,11 @@ class _Published:
 
 class Cycle(NamedTuple):
     """One driver cycle: the simulated time and pose after its ``N`` (what ``sim/pose``
-    carries), the collisions so far, the learner's reward for the reading and the ``D`` sent."""
+    carries) and the collisions so far."""
 
     time: float
     pose: tuple[float, float, float]
     collisions: int
-    reward: NDArray[np.float64]
-    wheel_units: tuple[int, int]
 
 
 class KheperaInProcess:
@@ -214,9 +184,7 @@ class KheperaInProcess:
         if step.command is None:
             raise RuntimeError("the learner gave no command")  # the Khepera task never fails
         self.driver.accept(float(step.command[0]), float(step.command[1]), "wheel_cmd")  # D
-        reward = np.broadcast_to(step.reward, self.learner.P.shape).astype(np.float64)
-        units = (int(self.sim.speeds[0]), int(self.sim.speeds[1]))
-        return Cycle(*record, reward, units)
+        return Cycle(*record)
 
     def run(self, cycles: int) -> list[Cycle]:
         """``cycles`` driver cycles: ``cycles`` x ``control_period`` simulated seconds."""

@@ -131,8 +131,8 @@ class Watch:
             with path.open("rb") as f:
                 for channel, _, m in read_messages(f):
                     if channel.topic in WATCHED:
-                        messages.append((m.publish_time, m.sequence, channel.topic, m.data))
-        for _, _, topic, data in sorted(messages, key=lambda x: x[0]):
+                        messages.append((m.publish_time, channel.topic, m.data))
+        for _, topic, data in sorted(messages, key=lambda x: x[0]):
             kind, method = WATCHED[topic]
             getattr(w, method)(deserialize_message(data, message_class(kind)))
         return w
@@ -342,20 +342,16 @@ class Monitor:
 
     def __init__(self, subscribe: Callable[[Any], None]) -> None:
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+
+        from gpfrl_ros import spin_until
 
         rclpy.init(args=[])
         self.node = rclpy.create_node("khepera_demo_monitor")
         subscribe(self.node)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
         self._closing = threading.Event()
-        self._spinner = threading.Thread(target=self._spin, daemon=True)
+        self._spinner = threading.Thread(target=spin_until, args=(self.node, self._closing),
+                                         daemon=True)  # fmt: skip
         self._spinner.start()
-
-    def _spin(self) -> None:
-        while not self._closing.is_set():
-            self.executor.spin_once(timeout_sec=0.1)
 
     def watched(self, publisher: str, recorded: bool) -> bool:
         """Whether every topic the node ``publisher`` publishes has its subscribers: the
@@ -398,8 +394,7 @@ class Monitor:
         import rclpy
 
         self._closing.set()
-        self._spinner.join()  # (the callback it serves ends first)
-        self.executor.shutdown(timeout_sec=2.0)
+        self._spinner.join()  # (the callback it serves ends first, then its executor)
         self.node.destroy_node()
         rclpy.try_shutdown()
 

@@ -103,11 +103,11 @@ def iter_file(path: Path) -> Iterator[tuple[Channel, Schema | None, Message]]:
 class McapPlayer(Node):
     """Publishes recorded messages (see the module documentation for the parameters)."""
 
-    def __init__(self, stop: threading.Event | None = None, **kwargs: Any) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("mcap_player", **kwargs)
         self.settings = declare(self, PlayerSettings)
         self.files = recording(self.settings.input)
-        self.stop = stop or threading.Event()
+        self.stop = threading.Event()  # run() hands over its own (_play)
         self._wanted = {self.resolve_topic_name(t) for t in self.settings.topics}
         self._outputs: dict[str, Any] = {}
         self._skipped: set[str] = set()

@@ -29,7 +29,6 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from mcap.writer import CompressionType, Writer
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
@@ -44,7 +43,7 @@ from gpfrl_bringup.mcap_schemas import (
     SchemaError,
     message_definition,
 )
-from gpfrl_ros import declare, param, run
+from gpfrl_ros import declare, param, run, spin_until
 
 LIBRARY = "gpfrl_bringup mcap_record"
 _NO_SEQUENCE = (None, 0, 2**64 - 1)  # what an RMW without publication sequence numbers gives
@@ -402,9 +401,8 @@ def _record(recorder: McapRecorder, stop: threading.Event) -> int:
     executor = SingleThreadedExecutor()
     executor.add_node(recorder)
     try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-        recorder.drain(executor)
+        spin_until(recorder, stop, executor)
+        recorder.drain(executor)  # on the same executor: what its subscriptions still hold
     finally:
         executor.shutdown()
     return 0

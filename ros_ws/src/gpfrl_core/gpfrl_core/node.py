@@ -336,10 +336,12 @@ def joint_values(msg: JointState, joints: tuple[str, str]) -> np.ndarray | None:
     """[position, velocity] of each named joint, in order; None if one is missing or not
     finite."""
     out = []
+    names = list(msg.name)
     for name in joints:
-        if name not in msg.name:
+        try:
+            i = names.index(name)
+        except ValueError:
             return None
-        i = list(msg.name).index(name)
         if i >= len(msg.position) or i >= len(msg.velocity):
             return None
         out += [msg.position[i], msg.velocity[i]]

@@ -34,28 +34,30 @@ from gpfrl_core.jit import kernel
 DEG = 180.0 / math.pi
 
 #: Slots of a tracking memory (:func:`new_memory`): the reference (deg) of the current
-#: segment, the angle (deg) at the last sample (NaN: the next sample starts a trial), the
-#: time since the indices restarted (s), IAE, ITAE and their limits.
-REF, THETA_OLD, TIME, IAE, ITAE, IAE_MAX, ITAE_MAX = range(7)
+#: segment (NaN: the next sample starts a trial), the time since the indices restarted (s),
+#: IAE, ITAE and their limits.
+REF, TIME, IAE, ITAE, IAE_MAX, ITAE_MAX = range(6)
+N_SLOTS = 6
 
 
 class TrackingParams(NamedTuple):
-    """The task's constants in the form the kernels take (``DCMotorTaskConfig``)."""
+    """The task's constants in the form the kernels take (``DCMotorTaskConfig.params()``,
+    where their defaults are)."""
 
-    period: float = 1e-4  # s, one controller sample
-    rate_unit: float = 10.0  # deg/s per unit of the error-rate input
-    rate_limit: float = 1000.0  # |error rate| limit, input units
-    iae_base: float = 1.8  # eq. 6.23 (deg s)
-    iae_jump_div: float = 2000.0  # eq. 6.23
-    itae_div: float = 10.0  # eq. 6.24
-    fail_on_both: bool = False  # eq. 6.25 as printed (and) instead of the code's or
-    voltage_max: float = 24.0  # V
+    period: float  # s, one controller sample
+    rate_unit: float  # deg/s per unit of the error-rate input
+    rate_limit: float  # |error rate| limit, input units
+    iae_base: float  # eq. 6.23 (deg s)
+    iae_jump_div: float  # eq. 6.23
+    itae_div: float  # eq. 6.24
+    fail_on_both: bool  # eq. 6.25 as printed (and) instead of the code's or
+    voltage_max: float  # V
 
 
 def new_memory() -> NDArray[np.float64]:
     """A tracking memory whose next sample starts a trial."""
-    m = np.zeros(7)
-    m[REF] = m[THETA_OLD] = np.nan
+    m = np.zeros(N_SLOTS)
+    m[REF] = np.nan
     return m
 
 
@@ -86,9 +88,8 @@ def restart(m: NDArray[np.float64], delta: float, p: TrackingParams) -> None:
 
 @kernel
 def begin_trial(m: NDArray[np.float64]) -> None:
-    """Make the next sample a trial's first (error rate 0, the indices restarted)."""
+    """Make the next sample a trial's first (the indices restarted for its first error)."""
     m[REF] = np.nan
-    m[THETA_OLD] = np.nan
 
 
 @kernel
@@ -108,7 +109,7 @@ def track(
     angle = theta * DEG
     e = ref - angle
     rate = min(max(-omega * DEG / p.rate_unit, -p.rate_limit), p.rate_limit)
-    if math.isnan(m[THETA_OLD]):
+    if math.isnan(m[REF]):
         restart(m, abs(e), p)
     else:
         h = periods * p.period
@@ -119,7 +120,6 @@ def track(
             m[IAE] += abs(e) * h
             m[ITAE] += m[TIME] * abs(e) * h
     m[REF] = ref
-    m[THETA_OLD] = angle
     x[0] = e
     x[1] = rate
     return index_failed(m[IAE], m[ITAE], m[IAE_MAX], m[ITAE_MAX], p.fail_on_both)

@@ -10,7 +10,7 @@
 # Critic: appendix A's v -= beta * gamma * rbar * X, i.e. the printed direction with
 # beta' = beta * gamma = 0.005 * 0.95. alpha: Table 6.1 and appendix A's `Alpha = 0.003`
 # (its update line reads a lowercase `alpha`, see benchmarks/gridworld.md).
-# The loop (benchmarks/gridworld.py) credits the cell the move was made from and computes
+# The loop (benchmarks/gridworld_loop.py) credits the cell the move was made from and computes
 # its prediction before the move, as appendix A does; rewards are per agent.
 inputs:
   - name: row

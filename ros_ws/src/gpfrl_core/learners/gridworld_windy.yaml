@@ -1,4 +1,4 @@
-# Windy (stochastic) grid world (section 6.2.1.3, Table 6.2): as gridworld.yaml with
+# Windy (stochastic) grid world (section 6.2.1.3, Table 6.2): as gridworld_appendix_a.yaml with
 # alpha = 0.00025, beta = 0.005 (beta' = beta * gamma) and epsilon = 0.2. Appendix A has no
 # code for this variant; the plant moves randomly 20 % of the time.
 inputs:

@@ -1,7 +1,7 @@
 # The DC-motor task of the learning node and of benchmarks/dc_motor.py (section 6.3.2): the
 # learner of learners/dc_motor_appendix_c.yaml; per controller sample (one plant state per period s):
-# error = reference - angle in degrees, error rate = -(change of the angle) / period /
-# rate_unit (units of 10 deg/s, limited to +-rate_limit, 0 at a trial's start), IAE/ITAE
+# error = reference - angle in degrees, error rate = -(the reported shaft speed) / rate_unit
+# (units of 10 deg/s, limited to +-rate_limit), IAE/ITAE
 # failure (eq. 6.23-6.25: IAE_max = iae_base + delta^2 / iae_jump_div, ITAE_max = IAE_max /
 # itae_div; fail_on_both: the text's "and" instead of the code's "or"), +-voltage_max V.
 # docs/gpfrl.md ("DC motor") gives the reading.

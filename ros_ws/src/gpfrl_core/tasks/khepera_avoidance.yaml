@@ -1,5 +1,5 @@
 # The Khepera III obstacle-avoidance task of the learning node (section 6.2.2).
-# `learner` names a configuration shipped in config/ (or a path next to this file, or a
+# `learner` names a configuration shipped in learners/ (or a path next to this file, or a
 # mapping); `settings` are the task's (gpfrl_core.tasks.KheperaTaskConfig).
 # Default: learners/khepera_improved.yaml with a progress reward, the variant that roams;
 # tasks/khepera_printed.yaml is appendix D as printed.

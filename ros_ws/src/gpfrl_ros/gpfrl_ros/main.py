@@ -28,20 +28,25 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
 SPIN_PERIOD = 0.05
 
 
-def spin_until(node: Any, stop: threading.Event) -> None:
-    """Serve ``node``'s callbacks one at a time until ``stop`` is set or rclpy shuts down."""
+def spin_until(node: Any, stop: threading.Event, executor: Any = None) -> None:
+    """Serve ``node``'s callbacks one at a time until ``stop`` is set or rclpy shuts down,
+    on ``executor`` (which ``node`` is added to already, and which the caller shuts down) or
+    on a single-threaded executor of its own."""
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    own = executor is None
+    if own:
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
     except ExternalShutdownException:
         pass
     finally:
-        executor.shutdown()
+        if own:
+            executor.shutdown()
 
 
 def run(

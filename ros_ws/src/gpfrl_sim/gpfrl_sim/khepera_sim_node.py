@@ -42,17 +42,6 @@ POSE_DEPTH = 1000  # sim/pose messages kept for a slow subscriber (10 s at 100 H
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 
-#: The parameters that may change while the simulator runs: the faults.
-FAULTS = (
-    "fault_latency",
-    "fault_latency_jitter",
-    "fault_drop_probability",
-    "fault_garble_probability",
-    "fault_link_drop_every",
-    "fault_link_down_time",
-)
-
-
 @dataclass(frozen=True)
 class KheperaSimSettings:
     world: str = param("arena", "world file: a YAML path or the name of a shipped world (arena, "
@@ -98,6 +87,11 @@ class KheperaSimSettings:
                                         minimum=0.0, read_only=False)  # fmt: skip
 
 
+_SPECS = specs(KheperaSimSettings)
+#: The parameters that may change while the simulator runs (read_only=False): the faults.
+FAULTS = tuple(name for name, (_, spec) in _SPECS.items() if not spec.read_only)
+
+
 @dataclass
 class Link:
     """One pseudo-terminal: the simulator keeps the master and a slave descriptor open."""
@@ -127,13 +121,6 @@ class KheperaSimNode(Node):
         s = self.settings = declare(self, KheperaSimSettings)
         world_spec, seed = s.world, s.seed
         version, revision = s.firmware_version, s.firmware_revision
-        self.port_link = s.port_link
-        self.rtf = s.real_time_factor
-        self.sim_step = s.sim_step
-        self.step_on_request = s.step_on_request
-        self.control_period = s.control_period
-        self.publish_clock = s.publish_clock
-        self.frame_id = s.frame_id
         self.faults: dict[str, Any] = {name: getattr(s, name) for name in FAULTS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -150,11 +137,11 @@ class KheperaSimNode(Node):
             raise ParameterError(f"parameter 'world': {error}") from None
         warm = KheperaSim(world, params, seed=seed)  # compile the kernels before the port opens
         warm.set_speeds(1000, 1000)
-        warm.step(self.sim_step)
+        warm.step(s.sim_step)
         warm.sense()
         self.lock = threading.RLock()
         self.server = ProtocolServer(
-            self.sim, version, revision, self._on_request if self.step_on_request else None
+            self.sim, version, revision, self._on_request if s.step_on_request else None
         )
         self.fault_rng = np.random.default_rng([seed, 1])
         self.replies = 0
@@ -164,7 +151,7 @@ class KheperaSimNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "sim/pose", POSE_DEPTH)
         self.collisions_pub = self.create_publisher(UInt32, "sim/collisions", LATCHED)
         self.port_pub = self.create_publisher(String, "sim/port", LATCHED)
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if s.publish_clock else None
         self._last_collisions = -1
 
         self._stop = threading.Event()
@@ -174,25 +161,24 @@ class KheperaSimNode(Node):
         self._open_link()
         self._publish_state()
         self._threads = [threading.Thread(target=self._serial_loop, name="serial", daemon=True)]
-        if not self.step_on_request:
+        if not s.step_on_request:
             self._threads.append(threading.Thread(target=self._run_loop, name="sim", daemon=True))
         for thread in self._threads:
             thread.start()
-        mode = (f"one {self.control_period:g} s period per N request" if self.step_on_request
-                else f"{self.rtf:g} x real time")  # fmt: skip
+        mode = (f"one {s.control_period:g} s period per N request" if s.step_on_request
+                else f"{s.real_time_factor:g} x real time")  # fmt: skip
         self.get_logger().info(f"world {world.name!r} ({world.source}), {mode}, steps of "
-                               f"{self.sim_step:g} s, firmware {version}.{revision}")  # fmt: skip
+                               f"{s.sim_step:g} s, firmware {version}.{revision}")  # fmt: skip
 
     # --- parameters ----------------------------------------------------------------------
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        table = specs(KheperaSimSettings)
         updates = {}
         for p in params:
             if p.name not in FAULTS:
                 continue
             try:
-                updates[p.name] = check_value(p.name, table[p.name][1], p.value)
+                updates[p.name] = check_value(p.name, _SPECS[p.name][1], p.value)
             except ParameterError as error:
                 return SetParametersResult(successful=False, reason=str(error))
         self.faults.update(updates)
@@ -201,7 +187,7 @@ class KheperaSimNode(Node):
     # --- the link ------------------------------------------------------------------------
 
     def _check_link_path(self) -> None:
-        link = self.port_link
+        link = self.settings.port_link
         if not link:
             return
         if os.path.lexists(link) and not os.path.islink(link):
@@ -212,13 +198,13 @@ class KheperaSimNode(Node):
 
     def _open_link(self) -> None:
         self.link = Link.open()
-        if self.port_link:
-            tmp = f"{self.port_link}.{os.getpid()}.tmp"
+        if self.settings.port_link:
+            tmp = f"{self.settings.port_link}.{os.getpid()}.tmp"
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)
             os.symlink(self.link.path, tmp)
-            os.replace(tmp, self.port_link)  # atomic: the link never dangles half-made
-        where = f" (link {self.port_link})" if self.port_link else ""
+            os.replace(tmp, self.settings.port_link)  # atomic: the link never dangles half-made
+        where = f" (link {self.settings.port_link})" if self.settings.port_link else ""
         print(f"khepera_sim: serial port {self.link.path}{where}", flush=True)
         self.get_logger().info(f"serial port {self.link.path}{where}")
         self.port_pub.publish(String(data=self.link.path))
@@ -227,10 +213,10 @@ class KheperaSimNode(Node):
         link, self.link = self.link, None
         if link is None:
             return
-        if self.port_link:
+        if self.settings.port_link:
             with contextlib.suppress(OSError):
-                if os.readlink(self.port_link) == link.path:
-                    os.unlink(self.port_link)
+                if os.readlink(self.settings.port_link) == link.path:
+                    os.unlink(self.settings.port_link)
         link.close()
 
     def _serial_loop(self) -> None:
@@ -290,29 +276,30 @@ class KheperaSimNode(Node):
 
     def _on_request(self) -> None:
         """``N`` with step_on_request: advance one control period (under the lock)."""
-        self.sim.advance(self.control_period, self.sim_step)
+        self.sim.advance(self.settings.control_period, self.settings.sim_step)
         self._publish_state()
 
     def _run_loop(self) -> None:
         """Free running: keep simulated time at real_time_factor x the wall time elapsed."""
+        rtf, sim_step = self.settings.real_time_factor, self.settings.sim_step
         t0, done = time.monotonic(), 0
-        max_batch = max(1, int(0.1 * self.rtf / self.sim_step))  # 0.1 s of wall time's worth
+        max_batch = max(1, int(0.1 * rtf / sim_step))  # 0.1 s of wall time's worth
         warned = False
         while not self._stop.is_set():
-            due = int((time.monotonic() - t0) * self.rtf / self.sim_step) - done
+            due = int((time.monotonic() - t0) * rtf / sim_step) - done
             if due > 0:
                 n = min(due, max_batch)
                 with self.lock:
                     for _ in range(n):
-                        self.sim.step(self.sim_step)
+                        self.sim.step(sim_step)
                     self._publish_state()
                 done += n
                 if due > 2 * max_batch:  # cannot keep up: run as fast as possible instead
-                    t0 = time.monotonic() - done * self.sim_step / self.rtf
+                    t0 = time.monotonic() - done * sim_step / rtf
                     if not warned:
-                        self.get_logger().warning(f"cannot keep {self.rtf:g} x real time")
+                        self.get_logger().warning(f"cannot keep {rtf:g} x real time")
                         warned = True
-            wake = t0 + (done + 1) * self.sim_step / self.rtf
+            wake = t0 + (done + 1) * sim_step / rtf
             self._stop.wait(min(max(0.0, wake - time.monotonic()), 0.05))
 
     def _publish_state(self) -> None:
@@ -328,7 +315,7 @@ class KheperaSimNode(Node):
             self.clock_pub.publish(Clock(clock=stamp))
         msg = PoseStamped()
         msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
+        msg.header.frame_id = self.settings.frame_id
         msg.pose.position.x, msg.pose.position.y = float(sim.pose[0]), float(sim.pose[1])
         msg.pose.orientation.z = math.sin(sim.pose[2] / 2.0)
         msg.pose.orientation.w = math.cos(sim.pose[2] / 2.0)

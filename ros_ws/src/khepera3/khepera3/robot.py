@@ -78,6 +78,9 @@ def ir_noise_sd(distance: float) -> float:
     return float(np.interp(distance, IR_RESPONSE[:, 0], IR_RESPONSE[:, 2])) * ir_reading(distance)
 
 
+_USEFUL_RANGE_READING = ir_reading(IR_USEFUL_RANGE)  # farther reads as inf (ir_distance)
+
+
 def ir_proximity(readings: Sequence[int], full_scale: float) -> NDArray[np.float32]:
     """Raw IR readings normalised to [0, 1] (``full_scale`` reads 1), as the driver's
     ``ir/proximity`` message carries them: float32."""
@@ -85,14 +88,16 @@ def ir_proximity(readings: Sequence[int], full_scale: float) -> NDArray[np.float
     return np.clip(raw / full_scale, 0.0, 1.0).astype(np.float32)
 
 
+_READINGS_UP = IR_RESPONSE[:, 1][::-1]  # the table by increasing reading
+_DISTANCES_UP = IR_RESPONSE[:, 0][::-1]
+
+
 def ir_distance(reading: float) -> float:
     """Distance (m) whose mean reading is ``reading``, inverting the response table; ``inf``
     when the reading is at or below what an obstacle at the useful range gives."""
-    readings = IR_RESPONSE[:, 1][::-1]  # increasing
-    distances = IR_RESPONSE[:, 0][::-1]
-    if reading <= ir_reading(IR_USEFUL_RANGE):
+    if reading <= _USEFUL_RANGE_READING:
         return math.inf
-    return float(np.interp(reading, readings, distances))
+    return float(np.interp(reading, _READINGS_UP, _DISTANCES_UP))
 
 
 # --- body and wheels -----------------------------------------------------------------------------

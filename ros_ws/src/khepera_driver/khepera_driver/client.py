@@ -79,7 +79,65 @@ class LinkStats:
         return max(self.rtts) if self.rtts else float("nan")
 
 
-class KheperaClient:
+class KheperaCommands:
+    """The robot's commands as typed calls over :meth:`request`: the serial client's, or any
+    other link's to something that answers the protocol (the simulator in the same process)."""
+
+    @property
+    def is_open(self) -> bool:
+        raise NotImplementedError
+
+    def request(self, command: bytes, expect: str) -> Reply:
+        """Send ``command``, return its parsed reply (letter ``expect``)."""
+        raise NotImplementedError
+
+    def _typed(self, command: bytes, expect: str, kind: type[R]) -> R:
+        reply = self.request(command, expect)
+        assert isinstance(reply, kind)  # parse_reply maps the letter to its type
+        return reply
+
+    # --- the commands ----------------------------------------------------------------------
+
+    def read_ir(self) -> IrReply:
+        """``N``: the 11 proximity readings (raw) and the time stamp."""
+        return self._typed(protocol.encode_read_ir(), "n", IrReply)
+
+    def read_ambient(self) -> IrReply:
+        """``O``: the 11 ambient light readings and the time stamp."""
+        return self._typed(protocol.encode_read_ambient(), "o", IrReply)
+
+    def read_speeds(self) -> WheelSpeeds:
+        """``E``: the wheel speeds (firmware units)."""
+        return self._typed(protocol.encode_read_speed(), "e", WheelSpeeds)
+
+    def read_positions(self) -> WheelPositions:
+        """``R``: the wheel positions (encoder pulses)."""
+        return self._typed(protocol.encode_read_position(), "r", WheelPositions)
+
+    def set_speeds(self, left: int, right: int) -> None:
+        """``D,left,right`` (firmware units)."""
+        self._typed(protocol.encode_set_speed(left, right), "d", Ack)
+
+    def firmware(self) -> Firmware:
+        """``B``: the firmware version and revision."""
+        return self._typed(protocol.encode_firmware(), "b", Firmware)
+
+    def braitenberg(self, mode: int) -> None:
+        """``A,mode``: 0 Braitenberg on IR, 1 on ultrasound, 2 stop."""
+        self._typed(protocol.encode_braitenberg(mode), "a", Ack)
+
+    def stop(self) -> bool:
+        """Best effort ``D,0,0``: True when the robot acknowledged it (never raises)."""
+        if not self.is_open:
+            return False
+        try:
+            self.set_speeds(0, 0)
+        except (LinkError, ReplyError):
+            return False
+        return True
+
+
+class KheperaClient(KheperaCommands):
     """One Khepera III over a pyserial port or URL. Not thread-safe: one caller at a time."""
 
     def __init__(
@@ -213,48 +271,3 @@ class KheperaClient:
             return reply
         assert error is not None
         raise error
-
-    def _typed(self, command: bytes, expect: str, kind: type[R]) -> R:
-        reply = self.request(command, expect)
-        assert isinstance(reply, kind)  # parse_reply maps the letter to its type
-        return reply
-
-    # --- the commands ----------------------------------------------------------------------
-
-    def read_ir(self) -> IrReply:
-        """``N``: the 11 proximity readings (raw) and the time stamp."""
-        return self._typed(protocol.encode_read_ir(), "n", IrReply)
-
-    def read_ambient(self) -> IrReply:
-        """``O``: the 11 ambient light readings and the time stamp."""
-        return self._typed(protocol.encode_read_ambient(), "o", IrReply)
-
-    def read_speeds(self) -> WheelSpeeds:
-        """``E``: the wheel speeds (firmware units)."""
-        return self._typed(protocol.encode_read_speed(), "e", WheelSpeeds)
-
-    def read_positions(self) -> WheelPositions:
-        """``R``: the wheel positions (encoder pulses)."""
-        return self._typed(protocol.encode_read_position(), "r", WheelPositions)
-
-    def set_speeds(self, left: int, right: int) -> None:
-        """``D,left,right`` (firmware units)."""
-        self._typed(protocol.encode_set_speed(left, right), "d", Ack)
-
-    def firmware(self) -> Firmware:
-        """``B``: the firmware version and revision."""
-        return self._typed(protocol.encode_firmware(), "b", Firmware)
-
-    def braitenberg(self, mode: int) -> None:
-        """``A,mode``: 0 Braitenberg on IR, 1 on ultrasound, 2 stop."""
-        self._typed(protocol.encode_braitenberg(mode), "a", Ack)
-
-    def stop(self) -> bool:
-        """Best effort ``D,0,0``: True when the robot acknowledged it (never raises)."""
-        if self._serial is None:
-            return False
-        try:
-            self.set_speeds(0, 0)
-        except (LinkError, ReplyError):
-            return False
-        return True

@@ -265,6 +265,15 @@ def test_close_stops_the_wheels_then_closes_the_link() -> None:
     assert link.sent[-1] == "D,0,0" and not link.is_open and link.opened_at == [1000.0]
 
 
+def test_a_command_answering_a_reading_is_not_sent_after_close() -> None:
+    cycle, link, _, _ = make(lockstep=True)
+    cycle.step()  # a reading, awaiting its command
+    assert link.sent == ["N", "E"]
+    cycle.close()
+    cycle.accept(0.1, 0.1, "test")  # the answer, too late
+    assert link.sent == ["N", "E", "D,0,0"] and not link.is_open
+
+
 def test_close_says_when_the_stop_was_not_confirmed() -> None:
     cycle, link, events, _ = make()
     link.silent = True
