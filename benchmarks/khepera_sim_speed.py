@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -57,44 +58,53 @@ def figures(steps: int, wall: float, collisions: int) -> dict:
             "real_time_factor": steps * STEP / wall, "us_per_step": wall / steps * 1e6}  # fmt: skip
 
 
-def run_simulator(world_name: str, seed: int, seconds: float, label: str) -> dict:
-    sim = KheperaSim(load_world(world_name), seed=seed)
+def timed(label: str, seed: int, seconds: float, set_speeds: Callable[[float, float], object],
+          step: Callable[[], object]) -> tuple[int, float]:  # fmt: skip
+    """Run the plan of ``seed``: ``set_speeds`` at each segment's start, ``step`` per step.
+    Returns the steps and the wall time they took."""
     steps, per_segment, table = plan(seed, seconds)
-    sim.step(STEP), sim.sense()  # compile (or load the cache) outside the timing
-    sim.reset()
     progress = Progress(label, steps)
-    total = 0
     t0 = time.perf_counter()
     for k in range(steps):
         if k % per_segment == 0:
-            sim.set_speeds(*table[k // per_segment])
+            set_speeds(*table[k // per_segment])
             progress.update(k)
-        sim.step(STEP)
-        total += int(sim.sense()[3])
+        step()
     wall = time.perf_counter() - t0
     progress.update(steps)
+    return steps, wall
+
+
+def run_simulator(world_name: str, seed: int, seconds: float, label: str) -> dict:
+    sim = KheperaSim(load_world(world_name), seed=seed)
+
+    def step() -> None:
+        sim.step(STEP)
+        sim.sense()
+
+    step()  # compile (or load the cache) outside the timing
+    sim.reset()
+    steps, wall = timed(label, seed, seconds, sim.set_speeds, step)
     return figures(steps, wall, sim.collisions)
 
 
 def run_protocol(world_name: str, seed: int, seconds: float, label: str) -> dict:
     sim = KheperaSim(load_world(world_name), seed=seed)
     server = ProtocolServer(sim, before_sensing=lambda: sim.step(STEP))
-    steps, per_segment, table = plan(seed, seconds)
-    table = table.round().astype(int)
-    server.feed(encode_read_ir())
+    replies: list[bytes] = []
+
+    def set_speeds(left: float, right: float) -> None:  # whole firmware units, as the driver
+        replies.extend(server.feed(encode_set_speed(round(left), round(right))))
+
+    def step() -> None:
+        replies.extend(server.feed(encode_read_ir()))
+
+    step()
     sim.reset()
-    progress = Progress(label, steps)
-    replies = 0
-    t0 = time.perf_counter()
-    for k in range(steps):
-        if k % per_segment == 0:
-            left, right = table[k // per_segment]
-            replies += len(server.feed(encode_set_speed(int(left), int(right))))
-            progress.update(k)
-        replies += len(server.feed(encode_read_ir()))
-    wall = time.perf_counter() - t0
-    progress.update(steps)
-    assert server.errors == 0 and replies == steps + (steps + per_segment - 1) // per_segment
+    replies.clear()
+    steps, wall = timed(label, seed, seconds, set_speeds, step)
+    segments = (steps + round(1.0 / STEP) - 1) // round(1.0 / STEP)
+    assert server.errors == 0 and len(replies) == steps + segments
     return figures(steps, wall, sim.collisions)
 
 

@@ -302,6 +302,11 @@ def make_state(cfg: LearnerConfig) -> State:
     )  # fmt: skip
 
 
+def _state_view(name: str, doc: str) -> Any:
+    """A read-only attribute of a learner that is its state's array ``name`` (no copy)."""
+    return property(lambda self: getattr(self.state, name), doc=doc)
+
+
 class GPFRL:
     """A GPFRL learner built from a validated configuration.
 
@@ -372,25 +377,11 @@ class GPFRL:
         return self.act()
 
     # --- views -------------------------------------------------------------------------------
-    @property
-    def w(self) -> NDArray[np.float64]:
-        return self.state.w
-
-    @property
-    def v(self) -> NDArray[np.float64]:
-        return self.state.v
-
-    @property
-    def M(self) -> NDArray[np.float64]:
-        return self.state.M
-
-    @property
-    def P(self) -> NDArray[np.float64]:
-        return self.state.P
-
-    @property
-    def rbar(self) -> NDArray[np.float64]:
-        return self.state.rbar
+    w = _state_view("w", "the actor's weights w_jk (rules x agents)")
+    v = _state_view("v", "the critic's weights v_jk (rules x agents)")
+    M = _state_view("M", "the firing strengths M_j of the last input (eq. 5.5)")
+    P = _state_view("P", "the agents' probabilities of success P_k (eq. 5.4)")
+    rbar = _state_view("rbar", "the internal reinforcement rbar_k of the last step (eq. 5.10)")
 
     @property
     def chosen(self) -> int:
