@@ -20,7 +20,10 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 ``distance_m``, ``forward_m`` (distance along the heading: rocking back and forth makes none),
 ``distance_per_minute``: from the recording, in the order the messages were published
 (``figures_from``; from the live monitor with ``--no-record``, which on a loaded machine may
-lose a pose).
+lose a pose); ``lockstep_timeouts`` and ``watchdog_stops``, the driver's counters from its last
+``diagnostics``: a reading the learner did not answer within ``command_timeout`` (a loaded
+machine) gets a stop instead, so a run with either non-zero has left its seed's path (the demo
+warns).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
@@ -84,7 +87,11 @@ def command(spec: NodeSpec, params_dir: Path) -> list[str]:
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
 WATCHED = {"/sim/pose": ("geometry_msgs/msg/PoseStamped", "pose"),
            "/sim/collisions": ("std_msgs/msg/UInt32", "collided"),
-           "/gpfrl/reward": ("std_msgs/msg/Float64MultiArray", "reward")}  # fmt: skip
+           "/gpfrl/reward": ("std_msgs/msg/Float64MultiArray", "reward"),
+           "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", "diagnosed")}  # fmt: skip
+#: The driver's counters that say the lock-step was broken (a reading the learner did not
+#: answer within command_timeout got a stop instead): the run then left the seed's path.
+LOCKSTEP_COUNTERS = ("lockstep timeouts", "watchdog stops")
 
 
 @dataclass
@@ -96,6 +103,7 @@ class Watch:
     poses: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, x, y, yaw
     collision_times: list[float] = field(default_factory=list)
     rewards: list[tuple[float, float]] = field(default_factory=list)  # t, mean over agents
+    driver: dict[str, str] = field(default_factory=dict)  # the driver's last diagnostics
 
     def pose(self, msg: Any) -> None:
         """``sim/pose`` (geometry_msgs/PoseStamped): the ground truth and its time."""
@@ -115,6 +123,12 @@ class Watch:
         """``gpfrl/reward`` (std_msgs/Float64MultiArray, one per agent)."""
         if msg.data:
             self.rewards.append((self.sim_time, sum(msg.data) / len(msg.data)))
+
+    def diagnosed(self, msg: Any) -> None:
+        """``diagnostics`` (diagnostic_msgs/DiagnosticArray): the driver's last counters."""
+        for status in msg.status:
+            if status.name.startswith("khepera_driver"):
+                self.driver = {kv.key: kv.value for kv in status.values}
 
     @classmethod
     def from_recording(cls, folder: Path) -> Watch:
@@ -185,7 +199,10 @@ def summarise(w: Watch, minutes: float) -> dict[str, Any]:
         "distance_m": round(distance, 3),
         "forward_m": round(forward, 3),
         "distance_per_minute": [round(d, 3) for d in dist_minute],
-    }
+        # from the driver's last diagnostics (None: none seen); non-zero: not the seed's path
+        **{key.replace(" ", "_"): (int(w.driver[key]) if key in w.driver else None)
+           for key in LOCKSTEP_COUNTERS},
+    }  # fmt: skip
 
 
 def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
@@ -403,6 +420,7 @@ def khepera_subscriptions(w: Watch) -> Callable[[Any], None]:
     """The ground truth of the simulator and the learner's reward, into ``w``."""
 
     def subscribe(node: Any) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import Float64MultiArray, UInt32
@@ -412,6 +430,7 @@ def khepera_subscriptions(w: Watch) -> Callable[[Any], None]:
         node.create_subscription(PoseStamped, "sim/pose", w.pose, 1000)
         node.create_subscription(UInt32, "sim/collisions", w.collided, latched)
         node.create_subscription(Float64MultiArray, "gpfrl/reward", w.reward, 1000)
+        node.create_subscription(DiagnosticArray, "diagnostics", w.diagnosed, 10)
 
     return subscribe
 
@@ -580,6 +599,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
               f"{summary['forward_m']} m forward; results in {out}")  # fmt: skip
+        broken = {k: summary[k] for k in ("lockstep_timeouts", "watchdog_stops") if summary[k]}
+        if broken:
+            print(f"khepera_demo: warning: the driver stopped the wheels for want of a command "
+                  f"({broken}): this run left the lock-step path of seed {args.seed} (a loaded "
+                  "machine?); its figures are not that seed's", file=sys.stderr)  # fmt: skip
         return code
     summary = {"task": args.task, **plant_summary(plant_watch, args.balance)}
     samples: list[Any] = []
