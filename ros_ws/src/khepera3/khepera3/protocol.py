@@ -327,9 +327,11 @@ def _argument(field: str, index: int, bounds: Range, line: bytes) -> int:
         if not _SIGNED_INTEGER.fullmatch(body):
             raise CommandError(f"argument {index} is not an integer: {field[:20]!r}", line)
         value = int(body)
-        low, high = PREFIX_RANGE.get(prefix, bounds)
-        if not low <= value <= high:
-            raise CommandError(f"argument {index} = {value} too wide for {prefix!r}", line)
+        if prefix:
+            low, high = PREFIX_RANGE[prefix]
+            if not low <= value <= high:
+                raise CommandError(f"argument {index} = {value} too wide for its prefix "
+                                   f"{prefix!r} ([{low}, {high}])", line)  # fmt: skip
     low, high = bounds
     if not low <= value <= high:
         raise CommandError(f"argument {index} = {value} outside [{low}, {high}]", line)

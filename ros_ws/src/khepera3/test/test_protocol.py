@@ -4,6 +4,8 @@ for any bytes."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
@@ -189,6 +191,18 @@ def test_unknown_or_malformed_commands_are_refused(line: bytes) -> None:
     with pytest.raises(CommandError) as raised:
         protocol.parse_command(line)
     assert raised.value.line == line
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [(b"D,48001,0", "argument 1 = 48001 outside [-48000, 48000]"),
+     (b"D,0,l-48001", "argument 2 = -48001 outside [-48000, 48000]"),
+     (b"D,d40000,0", "argument 1 = 40000 too wide for its prefix 'd' ([-32768, 32767])"),
+     (b"A,3", "argument 1 = 3 outside")],
+)  # fmt: skip
+def test_an_argument_out_of_range_is_named_with_its_range(line: bytes, message: str) -> None:
+    with pytest.raises(CommandError, match=re.escape(message)):
+        protocol.parse_command(line)
 
 
 @given(line=st.one_of(st.binary(max_size=200), _near_lines.map(bytes.upper)))
