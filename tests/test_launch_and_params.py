@@ -106,6 +106,8 @@ def test_graph_arguments_are_checked() -> None:
                 {"speed": 1.0}):  # fmt: skip
         with pytest.raises(ValueError, match="argument"):
             graph.resolve(**bad)
+    with pytest.raises(ValueError, match="argument 'rate_hz': must be finite"):  # the nodes' rules
+        graphs.khepera_sim().values(rate_hz=math.inf)
     Arg = graphs.Arg
     with pytest.raises(ValueError, match="names no argument"):
         graphs.Graph("g", "", (), (NodeSpec("p", "e", "n", {"x": "{missing}"}),))

@@ -19,6 +19,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
+from gpfrl_ros.parameters import ParamSpec, check_value
+
 Value = bool | int | float | str
 _FIELD = re.compile(r"\{(\w+)\}")
 
@@ -41,16 +43,12 @@ class Arg:
         return type(self.default)
 
     def check(self, value: object) -> Value:
-        """``value`` as this argument's type: an int is fine for a float, nothing else mixes."""
-        kind = self.type
-        if kind is float and type(value) is int:
-            value = float(value)
-        if type(value) is not kind:
-            raise ValueError(f"argument '{self.name}': must be a {kind.__name__}, got {value!r}")
-        if self.choices and value not in self.choices:
-            raise ValueError(f"argument '{self.name}': must be one of {', '.join(self.choices)}, "
-                             f"got {value!r}")  # fmt: skip
-        return value
+        """``value`` as this argument's type, by the nodes' parameter rules (``gpfrl_ros``): an
+        int is fine for a float, nothing else mixes, floats are finite; a ParameterError (a
+        ValueError) naming the argument otherwise."""
+        spec = ParamSpec(kind=self.type, description=self.description,
+                         choices=self.choices or None)  # fmt: skip
+        return check_value(self.name, spec, value, what="argument")
 
 
 @dataclass(frozen=True)

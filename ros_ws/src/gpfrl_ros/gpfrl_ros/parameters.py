@@ -174,13 +174,13 @@ def _problem(spec: ParamSpec, value: Any) -> str | None:
     return None
 
 
-def check_value(name: str, spec: ParamSpec, value: Any) -> Any:
+def check_value(name: str, spec: ParamSpec, value: Any, what: str = "parameter") -> Any:
     """``value`` validated against ``spec`` (an int becomes a float where a float is due), or
-    a :class:`ParameterError` naming ``name``."""
+    a :class:`ParameterError` naming the ``what`` ``name``."""
     coerced = _coerce(spec, value)
     problem = _problem(spec, coerced)
     if problem:
-        raise ParameterError(f"parameter '{name}': {problem}, got {value!r}")
+        raise ParameterError(f"{what} '{name}': {problem}, got {value!r}")
     return coerced
 
 
