@@ -50,10 +50,11 @@ from typing import Any
 import numpy as np
 
 from benchmarks import common
-from benchmarks.cartpole_loop import BALANCED, DIVERGED, run
+from benchmarks.cartpole_loop import BALANCED, DIVERGED, FAILED_RUN, run
 from gpfrl_core import GPFRL, LearnerConfig, load_config
 from gpfrl_core.config import shipped_learner
 from gpfrl_core.jit import JIT_ENABLED
+from gpfrl_core.trials import outcome as trials_outcome
 from gpfrl_sim.plants.cartpole import CartPoleParams
 
 DISSERTATION = {"mean_trials": 3.33, "min_trials": 2, "max_trials": 10, "failed_runs": 4,
@@ -134,23 +135,33 @@ def positive_force_table(learner: GPFRL) -> list[list[float]]:
 
 def run_one(variant: Variant, seed: int, max_trials: int, max_steps: int,
             **reading: Any) -> dict[str, Any]:  # fmt: skip
-    """One run of the protocol; returns its outcome, trials and figures."""
+    """One run of the protocol; returns its outcome, trials and figures (the trials counted by
+    :func:`gpfrl_core.trials.outcome`, as ``make demo ARGS='--task cartpole'`` counts the
+    graph's)."""
     learner = GPFRL(make_config(variant, seed, **reading))
     if variant.prior:
         learner.state.w[:] = prior_weights(learner)
     trial_steps = np.zeros(max_trials + 1, dtype=np.int64)
     theta = np.zeros(3)
+    end_state = np.zeros(4)
     t0 = time.perf_counter()
     outcome, trials, total = run(
         learner.params, learner.state, learner.rng, CartPoleParams(), max_trials, max_steps,
-        variant.credit_failed_state, trial_steps, theta,
+        variant.credit_failed_state, trial_steps, theta, end_state,
     )  # fmt: skip
+    kernel_s = time.perf_counter() - t0
+    failed = trials if outcome == FAILED_RUN else trials - 1  # the last: balanced or NaN
+    counted = trials_outcome(trial_steps[:failed].tolist(),
+                             0 if outcome == FAILED_RUN else int(trial_steps[failed]),
+                             max_steps, max_trials)  # fmt: skip
     return {
-        "seed": seed, "outcome": ["balanced", "failed", "diverged (NaN)"][outcome],
-        "trials": int(trials), "steps": int(total), "kernel_s": time.perf_counter() - t0,
+        "seed": seed, "outcome": "diverged (NaN)" if outcome == DIVERGED else counted.outcome,
+        "trials": int(trials), "steps": int(total), "kernel_s": kernel_s,
+        "trials_to_learn": counted.trials_to_learn, "trial_steps": counted.trial_steps,
         "theta_mean_abs_deg": float(theta[0]), "theta_rms_deg": float(theta[1]),
         "theta_peak_to_peak_deg": float(theta[2]),
-        "first_trials_steps": trial_steps[: min(trials, 10)].tolist(),
+        "first_trials_steps": counted.trial_steps[:10],
+        "end_state": end_state.tolist(),
         "table": positive_force_table(learner) if outcome == BALANCED else None,
         "diverged": outcome == DIVERGED,
     }  # fmt: skip

@@ -28,6 +28,7 @@ def run(
     credit_failed_state: bool,
     trial_steps: NDArray[np.int64],
     theta_stats: NDArray[np.float64],
+    end_state: NDArray[np.float64],
 ) -> tuple:
     """Learn until a trial balances ``max_steps`` steps or ``max_trials`` trials fail.
 
@@ -35,8 +36,9 @@ def run(
     as appendix B does it (``credit_failed_state`` false) the step observes the reset state;
     otherwise it observes the state that failed and the next trial starts with a reset.
     ``trial_steps[i]`` receives the length of trial i; ``theta_stats`` the mean |theta|, the
-    RMS theta and the peak-to-peak theta (degrees) of the last trial. Returns
-    (outcome, trials, total steps).
+    RMS theta and the peak-to-peak theta (degrees) of the last trial; ``end_state`` the plant's
+    state after the last step (the failing state of a failed run). Returns (outcome, trials,
+    total steps); :func:`gpfrl_core.trials.outcome` makes the figures of ``trial_steps``.
     """
     state = np.zeros(4)
     r = np.zeros(1)
@@ -56,6 +58,7 @@ def run(
         th = state[2] * 180.0 / math.pi
         if math.isnan(th):
             trial_steps[trials] = steps
+            end_state[:] = state
             return DIVERGED, trials + 1, total
         abs_sum += abs(th)
         sq_sum += th * th
@@ -63,6 +66,7 @@ def run(
         th_max = max(th_max, th)
         if cartpole.failed(state, p):
             trial_steps[trials] = steps
+            end_state[:] = state
             trials += 1
             r[0] = -1.0
             if credit_failed_state:
@@ -84,6 +88,7 @@ def run(
             observe_kernel(c, s, state, r, False)
             if steps >= max_steps:
                 trial_steps[trials] = steps
+                end_state[:] = state
                 theta_stats[0] = abs_sum / steps
                 theta_stats[1] = math.sqrt(sq_sum / steps)
                 theta_stats[2] = th_max - th_min

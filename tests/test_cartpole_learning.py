@@ -43,7 +43,7 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     max_trials, max_steps = 15, 3000
     _, used, total = run(compiled.params, compiled.state, compiled.rng, CartPoleParams(),
                          max_trials, max_steps, True, np.zeros(max_trials + 1, dtype=np.int64),
-                         np.zeros(3))  # fmt: skip
+                         np.zeros(3), np.zeros(4))  # fmt: skip
     runner = Runner(make_task(tf), learner, plant_resets=True)
     plant = CartPole()
     step = runner.step(plant.reset())
