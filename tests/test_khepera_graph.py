@@ -2,7 +2,8 @@
 a pseudo-terminal, the real driver, the learning node, the recorder: the nodes and parameters
 of gpfrl_bringup.graphs.khepera_sim) learns to avoid obstacles and keeps travelling; the
 recording opens and every message in it decodes. The plant graphs (--task cartpole|dc_motor)
-run, stop on their criterion and leave their results.
+run, stop on their criterion and leave their results; the cart-pole graph takes the steps of
+the cart-pole benchmark's run for the same seed and settings.
 
 The driver runs in lock-step with the learner and the simulator advances one control period
 per reading, so the run is a function of its seed: the figures below do not depend on the
@@ -130,23 +131,61 @@ def _topic_counts(folder: Path) -> dict[str, int]:
     return counts
 
 
-def test_the_cartpole_demo_stops_once_a_trial_lasts_the_balance(
+#: The cart-pole run compared with the benchmark's: seed 1 learns to balance 500 steps in its
+#: 8th trial (1619 steps; two of its failed trials are longer than 300 steps).
+CARTPOLE_SEED, BALANCE, MAX_TRIALS = 1, 500, 500
+
+
+def _recorded_state(folder: Path, step: int) -> list[float]:
+    """The recorded cartpole/state [x, x_dot, theta, theta_dot] after plant step ``step`` (its
+    stamp is step x tau; a failing step's state comes before the reset state of that stamp)."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from gpfrl_sim.plants.cartpole import CartPoleParams
+
+    stamp = round(step * CartPoleParams().tau * 1e9)
+    for path in sorted(folder.glob("*.mcap")):
+        with path.open("rb") as f:
+            for _, _, message in make_reader(f).iter_messages(topics=["/cartpole/state"]):
+                msg = deserialize_message(message.data, JointState)
+                if msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == stamp:
+                    (x, theta), (x_dot, theta_dot) = msg.position, msg.velocity
+                    return [x, x_dot, theta, theta_dot]
+    raise AssertionError(f"no cartpole/state after step {step} in the recording")
+
+
+def test_the_cartpole_demo_takes_the_benchmarks_steps(
     ros_workspace: Path, ros_isolation: object, tmp_path: Path
 ) -> None:
+    """`make demo ARGS='--task cartpole'` (the graph in lock-step) and the benchmark's run
+    (benchmarks.cartpole.run_one, variant improved: the task file's learner) for the same seed,
+    max_steps = --balance and max trials report the same figures, and the plant is in the same
+    state, to the bit, after the benchmark's last step: the graph took the benchmark's steps."""
+    from benchmarks import cartpole as bench
     from gpfrl_core import GPFRL
 
-    s = _plant_run(tmp_path, "--task", "cartpole", "--balance", "300", "--max-steps", "30000")
-    lengths, learned = s["trial_steps"], s["trials_to_learn"]
-    assert s["learned"] and s["steps"] < 30000, s  # stopped on the criterion, not at the end
-    assert len(lengths) == s["trials"] >= learned > 1, s  # it failed before it held that long
-    assert lengths[learned - 1] >= 300 and all(n < 300 for n in lengths[: learned - 1]), s
-    assert GPFRL.load(tmp_path / "policy.npz").steps >= s["steps"]  # saved on SIGINT
+    s = _plant_run(tmp_path, "--task", "cartpole", "--seed", str(CARTPOLE_SEED),
+                   "--balance", str(BALANCE), "--max-trials", str(MAX_TRIALS),
+                   "--max-steps", "30000")  # fmt: skip
+    variant = bench.VARIANTS["improved"]
+    ref = bench.run_one(variant, CARTPOLE_SEED, MAX_TRIALS, BALANCE)
+    assert ref["outcome"] == "balanced" and ref["trials"] > 2, ref  # failures are compared too
+    assert s["figures_from"] == "recording", s
+    for key in ("outcome", "trials", "trials_to_learn", "trial_steps", "steps"):
+        assert s[key] == ref[key], f"{key}: demo {s[key]}, benchmark {ref[key]}"
+    assert s["learned"] and s["steps_run"] >= s["steps"], s  # stopped on the criterion
+    assert _recorded_state(tmp_path / "recording", ref["steps"]) == ref["end_state"]
+    policy = GPFRL.load(tmp_path / "policy.npz")  # saved on SIGINT
+    assert policy.config == bench.make_config(variant, CARTPOLE_SEED)  # the learner and its seed
+    assert policy.steps >= s["steps_run"]  # one learning step per plant step
     nodes = graphs.plant().resolve(plant="cartpole", record=True)
     assert {p.stem for p in (tmp_path / "logs").glob("*.log")} == {n.name for n in nodes}
     counts = _topic_counts(tmp_path / "recording")
     for topic in ("/gpfrl/step", "/cartpole/force", "/cartpole/state"):
         assert counts.get(topic, 0) >= 100, counts
-    assert counts.get("/gpfrl/trial", 0) >= 1 and counts.get("/cartpole/failures", 0) >= 1, counts
+    assert counts.get("/cartpole/failures", 0) >= ref["trials"] - 1, counts
     assert (tmp_path / "cartpole_demo.png").stat().st_size > 0
 
 

@@ -24,11 +24,17 @@ lose a pose).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
-(learned) or ``--max-steps`` steps have passed. ``<task>_demo.png``: the
-steps of each trial (and for the motor the angle and the reference over the last levels).
-``summary.json``: ``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the
-first trial that lasted ``balance_steps``, counted; a few more may follow while the graph
-stops) and, for the motor, from the recorded ``dc_motor/state``
+(learned), ``--max-trials`` trials have failed or ``--max-steps`` steps have passed.
+``<task>_demo.png``: the steps of each trial (and for the motor the angle and the reference over
+the last levels). ``summary.json``: the figures of the benchmark's protocol
+(:func:`gpfrl_core.trials.outcome`, which ``benchmarks/cartpole.py`` counts its runs with) from
+the recorded ``gpfrl/step`` and ``gpfrl/trial`` (``figures_from``; the live monitor's with
+``--no-record``): ``outcome`` (balanced, failed or unfinished), ``trials``, ``trials_to_learn``,
+``trial_steps`` (each trial's plant steps, the failing one included) and ``steps`` up to the
+outcome (the steps the graph ran on while it stopped are not counted; ``steps_run`` has them
+all), ``learned``; for the cart-pole, the benchmark's run (``benchmarks.cartpole.run_one``,
+variant ``improved``) with the same ``--seed``, ``max_steps = --balance`` and ``--max-trials``
+gives the same figures. For the motor, from the recorded ``dc_motor/state``
 and ``dc_motor/reference``: ``steady_state_error_deg`` (mean |reference - angle| over the last
 0.5 s of each level) and ``overshoot_deg`` (the largest excursion past a new level), over the
 last ``--levels`` complete levels after a reference inversion.
@@ -57,6 +63,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 
 from gpfrl_bringup import graphs
 from gpfrl_bringup.graphs import NodeSpec
+from gpfrl_core import trials
 
 TASKS = ("khepera", *graphs.PLANTS)
 
@@ -234,12 +241,12 @@ class PlantWatch:
     def trial_steps(self) -> list[int]:
         """The steps of each trial (the last one still running); trial k begins after the last
         step published before its number."""
-        steps, trials = list(self.steps), dict(self.trials)  # (the monitor thread adds more)
+        steps, begun = list(self.steps), dict(self.trials)  # (the monitor thread adds more)
         stamps = [t for t, _ in steps]
         starts = [0]
-        for number in range(1, max(trials, default=0) + 1):
-            if number in trials:
-                i = bisect.bisect_left(stamps, trials[number])
+        for number in range(1, max(begun, default=0) + 1):
+            if number in begun:
+                i = bisect.bisect_left(stamps, begun[number])
                 starts.append(steps[i - 1][1] if i else 0)
             else:  # its message lost: it starts with the one before (which then lasts 0)
                 starts.append(starts[-1])
@@ -247,17 +254,47 @@ class PlantWatch:
         ends = [*starts[1:], max(last, starts[-1])]
         return [b - a for a, b in zip(starts, ends, strict=True)]
 
+    def outcome(self, balance: int, max_trials: int) -> trials.Outcome:
+        """The protocol's figures of the trials so far: every trial but the last failed."""
+        lengths = self.trial_steps
+        return trials.outcome(lengths[:-1], lengths[-1], balance, max_trials)
 
-def plant_summary(w: PlantWatch, balance: int) -> dict[str, Any]:
-    lengths = w.trial_steps
-    learned = [i for i, n in enumerate(lengths, 1) if n >= balance]
+    @classmethod
+    def from_recording(cls, folder: Path) -> PlantWatch:
+        """The same from a recording's ``gpfrl/step`` and ``gpfrl/trial`` (each message's
+        publish time is its source timestamp), none of them lost."""
+        from rclpy.serialization import deserialize_message
+        from std_msgs.msg import UInt64
+
+        from gpfrl_bringup.mcap_io import read_messages, recording_files
+
+        w = cls()
+        for path in recording_files(folder):
+            with path.open("rb") as f:
+                for channel, _, m in read_messages(f):
+                    if channel.topic == "/gpfrl/step":
+                        w.steps.append((m.publish_time, deserialize_message(m.data, UInt64).data))
+                    elif channel.topic == "/gpfrl/trial":
+                        w.trials[deserialize_message(m.data, UInt64).data] = m.publish_time
+        w.steps.sort()
+        return w
+
+
+def plant_summary(w: PlantWatch, balance: int, max_trials: int) -> dict[str, Any]:
+    """The benchmark's figures of the run in ``w`` (:func:`gpfrl_core.trials.outcome`): a trial
+    of ``balance`` steps learns, ``max_trials`` failed trials end the run; the steps after the
+    outcome (the graph stopping) are not counted."""
+    o = w.outcome(balance, max_trials)
     return {
-        "steps": w.step,
-        "trials": len(lengths),
-        "trial_steps": lengths,
+        "outcome": o.outcome,
+        "steps": o.steps,
+        "trials": o.trials,
+        "trial_steps": o.trial_steps,
         "balance_steps": balance,
-        "learned": bool(learned),
-        "trials_to_learn": learned[0] if learned else None,
+        "max_trials": max_trials,
+        "learned": o.outcome == trials.BALANCED,
+        "trials_to_learn": o.trials_to_learn,
+        "steps_run": w.step,
     }
 
 
@@ -464,6 +501,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         "steps (cartpole 10000; dc_motor 15000, one reference level)",
     )
     plant.add_argument(
+        "--max-trials",
+        type=int,
+        default=500,
+        help="not learned: this many trials failed (500, the cart-pole benchmark's)",
+    )
+    plant.add_argument(
         "--max-steps",
         type=int,
         default=0,
@@ -478,6 +521,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     args = p.parse_args(argv)  # fmt: skip
     if args.minutes <= 0 or args.rate <= 0 or min(args.balance, args.max_steps) < 0:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
+    if args.max_trials < 1:
+        p.error("--max-trials must be >= 1")
     if args.levels < 1:
         p.error("--levels must be >= 1")
     if args.task != "khepera":
@@ -506,7 +551,8 @@ def main(argv: list[str] | None = None) -> int:
         nodes = graphs.plant().resolve(plant=args.task, policy_file=str(policy), seed=args.seed,
                                        **record)  # fmt: skip
         params = {"task": args.task, "seed": args.seed, "balance_steps": args.balance,
-                  "max_steps": args.max_steps, "out": str(out)}  # fmt: skip
+                  "max_trials": args.max_trials, "max_steps": args.max_steps,
+                  "out": str(out)}  # fmt: skip
     print("khepera_demo: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     logs, params_dir = out / "logs", out / "params"
@@ -550,7 +596,12 @@ def main(argv: list[str] | None = None) -> int:
                           lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
                           f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
         else:
-            monitor.watch(lambda: pw.step >= args.max_steps or max(pw.trial_steps) >= args.balance,
+
+            def ended() -> bool:  # the protocol's outcome, or --max-steps
+                o = pw.outcome(args.balance, args.max_trials)
+                return pw.step >= args.max_steps or o.outcome != trials.UNFINISHED
+
+            monitor.watch(ended,
                           lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
                           stop_event, procs)  # fmt: skip
     except KeyboardInterrupt:
@@ -581,7 +632,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
               f"{summary['forward_m']} m forward; results in {out}")  # fmt: skip
         return code
-    summary = {"task": args.task, **plant_summary(plant_watch, args.balance)}
+    if not args.no_record:  # whole, where a monitor on a loaded machine may lose a message
+        plant_watch = PlantWatch.from_recording(out / "recording")
+    summary = {"task": args.task, **plant_summary(plant_watch, args.balance, args.max_trials),
+               "figures_from": "monitor" if args.no_record else "recording"}  # fmt: skip
     samples: list[Any] = []
     if args.task == "dc_motor" and not args.no_record:
         figures = motor_figures(out / "recording", args.levels)
@@ -591,7 +645,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plot_plant(args.task, summary, samples, out / f"{args.task}_demo.png")
     learned = f"learned in trial {summary['trials_to_learn']}" if summary["learned"] else (
-        "not learned")  # fmt: skip
+        f"not learned ({summary['outcome']})")  # fmt: skip
     extra = ""
     if summary.get("steady_state_error_deg") is not None:
         extra = (

@@ -1,12 +1,17 @@
 """The figures of `make demo ARGS='--task cartpole|dc_motor'`: the trials from the learner's
-step and trial messages, and the motor's steady-state error and overshoot of the recorded angle
-against the recorded reference, on inputs whose answers are known."""
+step and trial messages, counted as the benchmark counts them, and the motor's steady-state
+error and overshoot of the recorded angle against the recorded reference, on inputs whose
+answers are known."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from gpfrl_bringup.khepera_demo import PlantWatch
 
 
 def _recording(path: Path, samples: list[tuple[float, float, float]]) -> None:
@@ -79,3 +84,41 @@ def test_trials_follow_the_learners_order_not_the_arrival_order() -> None:
     assert w.step == 10
     assert w.trial_steps == [5, 0, 3, 2]  # trial 2, lost, starts with trial 1 (0 steps left)
     assert PlantWatch().trial_steps == [0]
+
+
+def _run(lengths: list[int]) -> PlantWatch:
+    """A PlantWatch of a run whose trials lasted ``lengths`` steps, all but the last failed:
+    the learner publishes each step, the trial after a failing step, then the step again (the
+    plant's reset state is observed without a learning step)."""
+    from gpfrl_bringup.khepera_demo import PlantWatch
+
+    w, step = PlantWatch(), 0
+    w.steps.append((0, 0))  # the start state: no learning step
+    for trial, n in enumerate(lengths, 1):
+        for _ in range(n):
+            step += 1
+            w.steps.append((10 * len(w.steps), step))
+        if trial < len(lengths):  # it failed: the next trial's number, then its start state
+            w.trials[trial] = 10 * len(w.steps) - 5
+            w.steps.append((10 * len(w.steps), step))
+    return w
+
+
+def test_the_trials_are_counted_as_the_benchmark_counts_them() -> None:
+    """Section 6.3.1's protocol (gpfrl_core.trials, as benchmarks/cartpole.py counts): a trial
+    balances once `balance` steps pass without a failure, so a trial that fails at its
+    `balance`-th step has not; the steps the graph runs on after the outcome do not count."""
+    from gpfrl_bringup.khepera_demo import plant_summary
+
+    w = _run([3, 5, 7, 2])  # trial 3 lasted 7 steps, then failed; trial 4 while stopping
+    s = plant_summary(w, balance=5, max_trials=500)
+    assert (s["outcome"], s["learned"], s["trials_to_learn"]) == ("balanced", True, 3)
+    assert (s["trials"], s["trial_steps"], s["steps"], s["steps_run"]) == (3, [3, 5, 5], 13, 17)
+    s = plant_summary(w, balance=5, max_trials=2)  # two failures end the run first
+    assert (s["outcome"], s["learned"], s["trials_to_learn"]) == ("failed", False, None)
+    assert (s["trials"], s["trial_steps"], s["steps"]) == (2, [3, 5], 8)
+    s = plant_summary(w, balance=8, max_trials=500)  # stopped before either
+    assert (s["outcome"], s["trials"], s["trial_steps"]) == ("unfinished", 4, [3, 5, 7, 2])
+    assert s["steps"] == s["steps_run"] == 17
+    s = plant_summary(_run([3, 5]), balance=5, max_trials=500)  # the last trial still running
+    assert (s["outcome"], s["trial_steps"], s["steps"]) == ("balanced", [3, 5], 8)
