@@ -57,6 +57,7 @@ class KheperaPeer(RobotSide):
         self.speeds: tuple[int, int] | None = None  # None: report the last D command
         self.wheels = (0, 0)  # the last D command
         self.received: list[bytes] = []  # every command line, without its terminator
+        self.received_at: list[float] = []  # time.monotonic() when each line arrived
         self.script: Script | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -120,6 +121,24 @@ class KheperaPeer(RobotSide):
         with self._lock:
             return [c for c in self.received if c[:1] == letter.encode()]
 
+    def longest_blind(self, start: float, end: float) -> float:
+        """The longest time within [start, end] that the robot drove unsupervised: its last
+        ``D`` was a non-zero speed and no ``D`` came after it (the end counts as one)."""
+        with self._lock:
+            timed = list(zip(self.received_at, self.received, strict=True))
+        moving_since: float | None = None
+        longest = 0.0
+        for t, line in timed:
+            if t > end or line[:2] != b"D,":
+                continue
+            if moving_since is not None and t >= start:
+                longest = max(longest, t - max(moving_since, start))
+            moving = line.split(b",")[1:] != [b"0", b"0"]
+            moving_since = t if moving else None
+        if moving_since is not None:
+            longest = max(longest, end - max(moving_since, start))
+        return longest
+
     def answer(self, command: Command) -> bytes:
         """The normal reply to a parsed command."""
         if command.letter == "N":
@@ -141,6 +160,7 @@ class KheperaPeer(RobotSide):
         """Record the line; the script's answer, or the normal one."""
         with self._lock:
             self.received.append(line)
+            self.received_at.append(time.monotonic())
         script = self.script
         if script is not None:
             scripted = script(line)

@@ -91,6 +91,12 @@ class ServerLink(KheperaCommands):
             raise LinkTimeout(f"no reply to {command!r}")
         return protocol.parse_reply(replies[0], expect)
 
+    def write(self, command: bytes) -> None:
+        """``command`` to the server, its reply dropped (as a port closed after it would)."""
+        if not self._open:
+            raise LinkDown("the in-process link is not open")
+        self.server.feed(command)
+
 
 @dataclass
 class _Published:

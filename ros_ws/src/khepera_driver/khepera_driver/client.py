@@ -91,6 +91,10 @@ class KheperaCommands:
         """Send ``command``, return its parsed reply (letter ``expect``)."""
         raise NotImplementedError
 
+    def write(self, command: bytes) -> None:
+        """Send ``command`` without waiting for a reply (raises :class:`LinkError`)."""
+        raise NotImplementedError
+
     def _typed(self, command: bytes, expect: str, kind: type[R]) -> R:
         reply = self.request(command, expect)
         assert isinstance(reply, kind)  # parse_reply maps the letter to its type
@@ -133,6 +137,17 @@ class KheperaCommands:
         try:
             self.set_speeds(0, 0)
         except (LinkError, ReplyError):
+            return False
+        return True
+
+    def send_stop(self) -> bool:
+        """``D,0,0`` written without waiting for its reply, for a link about to be given up on
+        (whose replies cannot be trusted): True when it was written (never raises)."""
+        if not self.is_open:
+            return False
+        try:
+            self.write(protocol.encode_set_speed(0, 0))
+        except LinkError:
             return False
         return True
 
@@ -206,6 +221,16 @@ class KheperaClient(KheperaCommands):
         return LinkDown(f"{self.port}: {error}")
 
     # --- one request -----------------------------------------------------------------------
+
+    def write(self, command: bytes) -> None:
+        """Write ``command`` (at most ``timeout`` s); :class:`LinkDown` when the port fails."""
+        if self._serial is None:
+            raise LinkDown(f"{self.port} is not open")
+        try:
+            self._serial.write(command)
+            self._serial.flush()
+        except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
+            raise self._down(failure) from failure
 
     def _flush_input(self) -> None:
         port = self._serial

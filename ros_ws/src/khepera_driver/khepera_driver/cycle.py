@@ -13,6 +13,11 @@ than ``command_timeout`` (the watchdog). Three steps in a row without any reply 
 a closed link is reopened after a back-off that starts at :data:`FIRST_BACKOFF` and doubles up
 to ``reconnect_max_interval`` (back to the start after a successful connection).
 
+Never blind: a link given up on while its port is still open gets ``D,0,0`` written first
+(without waiting for a reply), a reopened link's first command is ``D,0,0``, and :meth:`close`
+(every stop signal of the node) stops the wheels; so the robot never keeps a speed the cycle
+no longer supervises.
+
 Lock-step (``lockstep``): no step before the controller exists; after the readings no ``D``,
 the step waits for the command answering them: :meth:`~DriverCycle.accept` sends it at once
 and the next step reads again. An answer later than ``command_timeout`` is given up on: the
@@ -57,6 +62,7 @@ class Link(Protocol):
     def read_speeds(self) -> WheelSpeeds: ...
     def set_speeds(self, left: int, right: int) -> None: ...
     def stop(self) -> bool: ...
+    def send_stop(self) -> bool: ...
 
 
 class CycleSettings(Protocol):
@@ -177,9 +183,12 @@ class DriverCycle:
     # --- the link --------------------------------------------------------------------------------
 
     def _connect(self) -> None:
+        """Open the link; its first command is a stop (whatever the robot did before, it
+        stands still until the cycle sends a command of its own), then ``B``."""
         s = self.settings
         try:
             self.link.open()
+            self.link.stop()
             try:
                 self.firmware = self.link.firmware()
             except (LinkTimeout, ReplyError):
@@ -189,7 +198,6 @@ class DriverCycle:
             version = self.firmware.version if self.firmware else None
             self.units_per_m_s = units_per_m_s(version, s.speed_factor)
         except (LinkError, ReplyError) as error:
-            self.link.close()
             self._link_failed(f"connecting: {error}")
             return
         self.backoff = FIRST_BACKOFF
@@ -202,8 +210,12 @@ class DriverCycle:
         )
 
     def _link_failed(self, why: str) -> None:
-        """Close the link and schedule the next attempt, the wait doubling each time."""
+        """Give up on the link: a stop written first if the port is still open (without
+        waiting for a reply it may never give), then closed; the next attempt scheduled, the
+        wait doubling each time."""
         was_open = self.link.is_open
+        if was_open:
+            self.link.send_stop()
         self.link.close()
         if was_open or why != self.last_error:
             self.events.log_warning(f"link to {self.settings.port} lost ({why}); retrying")

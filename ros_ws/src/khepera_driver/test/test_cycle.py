@@ -41,6 +41,7 @@ class FakeLink:
         self.is_open = False
         self.present = True  # False: open() fails (the port is gone)
         self.silent = False  # True: every request times out
+        self.garbage = False  # True: every reply is malformed
         self.broken = False  # True: every request finds the link down
         self.firmware_reply = Firmware(3, 0)
         self.sent: list[str] = []
@@ -62,6 +63,8 @@ class FakeLink:
             raise LinkDown("EIO")
         if self.silent:
             raise LinkTimeout("no reply")
+        if self.garbage:
+            raise WrongFieldCount("reply 'n' needs 12 fields, got 3", b"n,1,2")
 
     def firmware(self) -> Firmware:
         self._request("B")
@@ -81,9 +84,15 @@ class FakeLink:
     def stop(self) -> bool:
         try:
             self.set_speeds(0, 0)
-        except (LinkDown, LinkTimeout):
+        except (LinkDown, LinkTimeout, WrongFieldCount):
             return False
         return True
+
+    def send_stop(self) -> bool:
+        """Written, not waited for: recorded as ``D,0,0!``."""
+        assert self.is_open
+        self.sent.append("D,0,0!")
+        return not self.broken
 
 
 @dataclass
@@ -126,8 +135,8 @@ def make(**settings: object) -> tuple[DriverCycle, FakeLink, Events, Clock]:
     clock = Clock()
     link, events = FakeLink(clock), Events()
     cycle = DriverCycle(link, Settings(**settings), events, clock)  # type: ignore[arg-type]
-    cycle.step()  # connects
-    assert link.is_open and link.sent == ["B"]
+    cycle.step()  # connects: a stop first, then the firmware
+    assert link.is_open and link.sent == ["D,0,0", "B"]
     link.sent.clear()
     return cycle, link, events, clock
 
@@ -205,6 +214,39 @@ def test_a_silent_link_is_closed_after_three_cycles() -> None:
     assert link.is_open
     cycle.step()
     assert not link.is_open and "no reply in 3 cycles" in cycle.last_error
+
+
+@pytest.mark.parametrize("fault", ["silent", "garbage"])
+def test_a_link_given_up_on_gets_a_stop_first_and_again_when_it_returns(fault: str) -> None:
+    """Never blind: the robot keeps no speed the cycle no longer supervises."""
+    cycle, link, _, clock = make()
+    cycle.accept(0.1, 0.1, "test")
+    cycle.step()
+    assert link.sent[-1] == "D,21872,21872"  # moving
+    setattr(link, fault, True)
+    link.sent.clear()
+    steps = 0
+    while link.is_open:
+        cycle.step()
+        steps += 1
+    assert steps == SILENT_CYCLES_BEFORE_RECONNECT
+    assert link.sent[-1] == "D,0,0!"  # written before the close, no reply awaited
+    # reconnecting to a link that still fails: each attempt starts with a stop, and a link
+    # given up on while connecting gets one too
+    link.sent.clear()
+    for _ in range(30):
+        clock.advance(0.1)
+        cycle.step()
+    attempts = [i for i, line in enumerate(link.sent) if line == "B"]
+    assert attempts and all(link.sent[i - 1] == "D,0,0" for i in attempts), link.sent
+    assert link.sent[-1] == "D,0,0!" and not link.is_open
+    # it answers again: the reopened link's first command is a stop
+    setattr(link, fault, False)
+    link.sent.clear()
+    while not link.is_open:
+        clock.advance(0.1)
+        cycle.step()
+    assert link.sent == ["D,0,0", "B"]
 
 
 def test_a_link_without_firmware_reply_needs_the_speed_factor() -> None:

@@ -19,6 +19,7 @@ import pytest
 
 from gpfrl_ros import ParameterError, specs, validate
 from khepera3 import protocol, robot
+from khepera3.framing import RobotSide
 from khepera_driver.node import DriverSettings
 from tests.khepera_peer import SAMPLE_IR as IR
 from tests.khepera_peer import KheperaPeer
@@ -258,7 +259,8 @@ def test_lockstep_answers_each_reading_with_its_own_command(
 
     controller.create_timer(0.01, answer)
     wait_for(lambda: len(peer.commands("D")) >= 12, timeout=15.0, what="12 answered readings")
-    lines = [c for c in peer.received if c[:1] in (b"N", b"D")]
+    connected = peer.received.index(b"B")  # after the connection's stop and B
+    lines = [c for c in peer.received[connected:] if c[:1] in (b"N", b"D")]
     lines = lines[: 2 * (len(lines) // 2)]
     assert lines[0::2] == [b"N"] * (len(lines) // 2), lines  # N and D alternate
     sent = [protocol.parse_command(c).args for c in lines[1::2]]
@@ -328,6 +330,73 @@ def test_reconnects_when_the_port_comes_back(start_driver, peer, listener) -> No
     wait_for(lambda: listener.diagnostics[-1]["connected"] == "true", what="diagnostics: connected")
 
 
+# --- never blind: faults of a robot over Bluetooth ---------------------------------------------
+
+#: Replies of a faulty robot, as a function of the normal one (CR LF included).
+FAULTS: dict[str, Callable[[bytes], bytes]] = {
+    "wrong letter": lambda reply: b"z" + reply[1:],
+    "too many fields": lambda reply: reply.rstrip(b"\r\n") + b",7\r\n",
+    "too few fields": lambda reply: reply[:1] + b"\r\n",
+    "random bytes": lambda reply: b"\x8f\x13\xfe#%\x00\x7f!\r\n",
+    "silence": lambda reply: b"",
+}
+BLUETOOTH = 0.12  # s, a round trip over Bluetooth serial
+
+
+class Controller:
+    """A controller publishing one wheel command at 20 Hz (in a thread) while it is used."""
+
+    def __init__(self, commander: Any, left: float, right: float) -> None:
+        import threading
+
+        self.publisher = commander.wheel_cmd
+        self.msg = wheel_cmd(left, right)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        wait_for_subscriber(commander, self.publisher.topic_name)
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.05):
+            self.publisher.publish(self.msg)
+
+    def __enter__(self) -> Controller:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+@pytest.mark.parametrize("fault", sorted(FAULTS))
+def test_a_faulty_robot_is_never_left_driving_blind(start_driver, peer, commander, fault) -> None:
+    """4 s of bad replies (or none) while a controller commands at 20 Hz, over a link with
+    Bluetooth's round trip: the robot never keeps a non-zero speed unsupervised for longer
+    than command_timeout plus one request_timeout, and each reopened link starts with a stop."""
+    peer.latency = BLUETOOTH
+    timeout, request_timeout = 2.0, 0.25
+    node = start_driver(rate_hz=20.0, command_timeout=timeout, request_timeout=request_timeout)
+    moving = (21872, 21872)
+    with Controller(commander, 0.1, 0.1):
+        wait_for(lambda: peer.wheels == moving, 10.0, what="moving")
+        start = time.monotonic()
+        bad = FAULTS[fault]
+        peer.script = lambda line: bad(RobotSide.handle(peer, line))
+        time.sleep(4.0)
+        peer.script = None
+        healed = len(peer.received)
+        wait_for(lambda: peer.wheels == moving and len(peer.received) > healed, 15.0,
+                 what="moving again after the fault")  # fmt: skip
+        end = time.monotonic()
+    blind = peer.longest_blind(start, end)
+    assert blind <= timeout + request_timeout, f"{fault}: blind for {blind:.2f} s"
+    lines = peer.received
+    # each connection attempt (a B, retried on a bad reply) starts with a stop
+    firmware = [i for i, line in enumerate(lines) if line == b"B" and lines[i - 1] != b"B"]
+    assert firmware and all(lines[i - 1] == b"D,0,0" for i in firmware), lines
+    print(f"{fault}: longest blind {blind:.2f} s, {node.cycle.counts['connects']} connects")
+
+
 # --- the executable: shutdown and parameters ------------------------------------------------
 
 
@@ -335,7 +404,7 @@ def _executable(ros_workspace: Path) -> Path:
     return ros_workspace / "khepera_driver" / "lib" / "khepera_driver" / "khepera_driver"
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT])
 def test_shutdown_stops_the_wheels(ros_workspace, ros_process, peer, commander, signum) -> None:
     config = ros_workspace / "khepera_driver" / "share" / "khepera_driver" / "config"
     driver = ros_process(
@@ -347,7 +416,7 @@ def test_shutdown_stops_the_wheels(ros_workspace, ros_process, peer, commander, 
     if signum == signal.SIGINT:
         assert driver.stop() == 0  # SIGINT, must exit 0
     else:
-        os.killpg(driver.pid, signal.SIGTERM)
+        os.killpg(driver.pid, signum)  # a closed terminal, a dropped ssh connection: SIGHUP
         driver.stopped = True
         assert driver.popen.wait(5.0) == 0, driver.output()
     assert peer.wheels == (0, 0)
