@@ -231,15 +231,17 @@ def khepera_sim() -> Graph:
 
 
 def khepera_real() -> Graph:
-    """The real Khepera III, safe by default for a first run: wheels clamped to
-    ``max_wheel_speed``, the learner only exploiting a policy learned in the simulator, and the
+    """The real Khepera III, safe by default for a first run: wheel commands limited to
+    ``max_wheel_speed`` (the turn kept; the learner told the limit), the learner only exploiting
+    a policy learned in the simulator (which must exist and be trained), and the
     driver at 20 cycles per second (one per 0.05 s, the simulator's control period)."""
     return Graph(
         name="khepera_real",
         summary="the real robot",
         arguments=(
             Arg("port", "/dev/rfcomm0", "the robot's serial port (rfcomm bind, USB serial)"),
-            Arg("max_wheel_speed", 0.05, "m/s: every wheel command is clamped to +-this"),
+            Arg("max_wheel_speed", 0.05, "m/s: a faster wheel command is scaled down, both "
+                "wheels by one factor (driver and learner)"),
             Arg("speed_factor", 0.0, "firmware speed units per mm/s; 0: from the firmware "
                 "version (before 3.0: 144.01, from 3.0: 218.72)"),
             Arg("rate_hz", 20.0, "driver cycles per second (20: the simulator's 0.05 s control "
@@ -252,7 +254,8 @@ def khepera_real() -> Graph:
         nodes=(
             RECORDER,
             NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
-                "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}"}),
+                "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}",
+                "max_wheel_speed": "{max_wheel_speed}"}),
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port}", "max_wheel_speed": "{max_wheel_speed}",
                 "speed_factor": "{speed_factor}", "rate_hz": "{rate_hz}"}),

@@ -21,7 +21,9 @@
     learning: true
     # The learned policy (.npz): loaded at start when it exists, saved there (atomically) every
     # save_period seconds and on shutdown. Empty: $ROS_HOME/gpfrl/<task>_policy.npz
-    # (~/.ros/gpfrl/... when ROS_HOME is not set).
+    # (~/.ros/gpfrl/... when ROS_HOME is not set). With learning false it must exist and hold
+    # a trained, finite policy, and it is never written; with learning true it must be
+    # writable. Either is checked at start (exit 2 otherwise).
     policy_file: ""
     # Seconds between saves of the policy; 0: on shutdown only.
     save_period: 30.0
@@ -29,3 +31,7 @@
     seed: -1
     # Seconds between gpfrl/rule_table messages (the rule-action probabilities); 0: never.
     table_period: 1.0
+    # khepera_avoidance: the robot's wheel limit in m/s (give the driver's max_wheel_speed): a
+    # faster command is scaled down as the driver scales it, both wheels by one factor, so that
+    # the learner credits the command the robot gets. 0: the task file's robot_limit (none).
+    max_wheel_speed: 0.0

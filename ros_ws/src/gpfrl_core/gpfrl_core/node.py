@@ -24,13 +24,18 @@ reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UIn
 ``table_period`` seconds, ``rule_table`` (rho_jk with its layout). The policy is loaded from
 ``policy_file`` at start when it exists and saved there atomically every ``save_period``
 seconds and on shutdown (any of gpfrl_ros's stop signals; exit code 1 if that save fails).
+With ``learning`` off the file must hold a trained, finite policy, and it is never written;
+with it on, the file must be writable: both are checked at start (exit 2 naming
+``policy_file``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +54,7 @@ from gpfrl_core.tasks import (
     TASKS,
     DCMotorObservation,
     KheperaObservation,
+    KheperaTaskConfig,
     load_task_file,
     make_task,
     task_file_path,
@@ -209,6 +215,10 @@ class GpfrlSettings:
     seed: int = param(-1, "learner seed; -1: the configuration's", minimum=-1)
     table_period: float = param(1.0, "seconds between gpfrl/rule_table messages; 0: never",
                                 minimum=0.0)  # fmt: skip
+    max_wheel_speed: float = param(0.0, "khepera_avoidance: the robot's wheel limit, m/s (the "
+                                   "driver's max_wheel_speed): faster commands are scaled as "
+                                   "the driver scales them; 0: the task file's robot_limit",
+                                   minimum=0.0)  # fmt: skip
 
 
 class GpfrlNode(Node):
@@ -228,6 +238,9 @@ class GpfrlNode(Node):
             raise ParameterError(
                 f"parameter 'task_file': the file is for task {tf.task!r}, not {s.task!r}"
             )
+        if s.max_wheel_speed > 0.0 and isinstance(tf.settings, KheperaTaskConfig):
+            tf = dataclasses.replace(
+                tf, settings=dataclasses.replace(tf.settings, robot_limit=s.max_wheel_speed))
         self.task_name = s.task
         self.policy_file = (
             Path(s.policy_file).expanduser() if s.policy_file else default_policy_file(s.task)
@@ -245,7 +258,7 @@ class GpfrlNode(Node):
         self.adapter = ADAPTERS[s.task](self, self.on_observation)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
-        if self.save_period > 0.0:
+        if self.save_period > 0.0 and self.learning:
             self.create_timer(self.save_period, self.save)
         if s.table_period > 0.0:
             self.create_timer(s.table_period, self.publish_table)
@@ -257,24 +270,58 @@ class GpfrlNode(Node):
 
     # --- set-up ----------------------------------------------------------------------------------
     def _load_or_create(self, cfg: Any) -> GPFRL:
-        if not self.policy_file.exists():
+        """The policy of ``policy_file``, or a fresh learner when learning and there is none.
+        Frozen (learning off), the file must hold a trained, finite policy, and it is never
+        written; learning, it must be writable (both checked now, not hours later)."""
+        path = self.policy_file
+        if not self.learning and not path.exists():
+            raise ParameterError(
+                f"parameter 'policy_file': learning is off and there is no policy at {path}: "
+                "give the file of a learned policy (one that learning:=true saved)"
+            )
+        if self.learning:
+            self._check_writable()
+        if not path.exists():
             return GPFRL(cfg)
         try:
-            learner = GPFRL.load(self.policy_file)
+            learner = GPFRL.load(path)
         except PolicyFileError as exc:
             raise ParameterError(f"parameter 'policy_file': {exc}") from exc
         if learner.n_inputs != len(cfg.inputs) or learner.n_agents != len(cfg.agents):
             raise ParameterError(
-                f"parameter 'policy_file': {self.policy_file} has {learner.n_inputs} inputs and "
+                f"parameter 'policy_file': {path} has {learner.n_inputs} inputs and "
                 f"{learner.n_agents} agents; the task needs {len(cfg.inputs)} and {len(cfg.agents)}"
+            )
+        if not (np.all(np.isfinite(learner.w)) and np.all(np.isfinite(learner.v))):
+            raise ParameterError(f"parameter 'policy_file': {path} holds weights that are not "
+                                 "finite (a learner that diverged)")  # fmt: skip
+        if not self.learning and learner.steps == 0:
+            raise ParameterError(
+                f"parameter 'policy_file': {path} is untrained (0 learning steps) and learning "
+                "is off: it would drive an untrained policy"
             )
         if learner.config != cfg:
             self.get_logger().warn(
-                f"{self.policy_file}: its learner configuration differs from the task file's; "
+                f"{path}: its learner configuration differs from the task file's; "
                 "using the policy's"
             )
-        self.get_logger().info(f"loaded policy {self.policy_file} ({learner.steps} steps)")
+        self.get_logger().info(f"loaded policy {path} ({learner.steps} steps)")
         return learner
+
+    def _check_writable(self) -> None:
+        """That the policy can be saved where it is due: its folder exists (made if need be)
+        and takes a new file (the atomic save writes one there and renames it)."""
+        folder = self.policy_file.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=folder, prefix=f".{self.policy_file.name}.",
+                                             suffix=".probe"):  # fmt: skip
+                pass
+        except OSError as exc:
+            raise ParameterError(
+                f"parameter 'policy_file': the policy could not be saved to {self.policy_file} "
+                f"({exc.strerror or exc})"
+            ) from exc
 
     # --- learning --------------------------------------------------------------------------------
     def on_observation(self, observation: Any) -> None:
@@ -313,7 +360,10 @@ class GpfrlNode(Node):
         return True
 
     def close(self) -> int:
-        """On shutdown: save the policy; 1 (the exit code) when it cannot be saved."""
+        """On shutdown: save the policy (learning only: a frozen one is never written); 1 (the
+        exit code) when it cannot be saved."""
+        if not self.learning:
+            return 0
         if not self.save():
             return 1
         print(f"gpfrl_node: saved the policy to {self.policy_file}", file=sys.stderr, flush=True)
@@ -329,6 +379,7 @@ def warm_up(learner: GPFRL) -> None:
     copy.reset(x)
     copy.step(x, np.zeros(copy.n_agents))
     copy.step(x, -1.0, terminal=True)
+    copy.observe(x, -1.0, True)  # the runner's terminal step on a failure
     copy.exploit(x)
 
 

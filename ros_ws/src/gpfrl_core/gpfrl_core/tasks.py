@@ -29,7 +29,7 @@ from gpfrl_core.config import (
     shipped_file,
     shipped_learner,
 )
-from khepera3.robot import RING_HEADINGS_DEG
+from khepera3.robot import RING_HEADINGS_DEG, limit_wheels
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
@@ -79,6 +79,11 @@ class KheperaTaskConfig:
     #: Scale of the learner's output to eq. 6.7: wheel = u * max_wheel_speed / output_scale
     #: (appendix D's gain of 12000 with A_forward = 2.5: u = 12000 * v).
     output_scale: float = 12000.0
+    #: The robot's own wheel limit (m/s, the driver's max_wheel_speed): a faster command is
+    #: scaled down as the driver scales it (both wheels by one factor,
+    #: ``khepera3.robot.limit_wheels``), so that the progress terms credit the command the robot
+    #: gets; 0: none (gpfrl_node's parameter ``max_wheel_speed`` sets it).
+    robot_limit: float = 0.0
 
     def check(self, path: str, n_inputs: int) -> None:
         if len(self.regions_deg) != n_inputs:
@@ -94,6 +99,8 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.progress_agents: agent indices are 0..{n_inputs - 1}")
         if self.max_wheel_speed <= 0.0 or self.output_scale <= 0.0:
             raise ConfigError(f"{path}: max_wheel_speed and output_scale must be > 0")
+        if not self.robot_limit >= 0.0:
+            raise ConfigError(f"{path}.robot_limit: must be >= 0, got {self.robot_limit}")
         if self.stall < 0.0 or not 0.0 < self.stall_ratio < 1.0:
             raise ConfigError(
                 f"{path}: stall must be >= 0 and stall_ratio in (0, 1), "
@@ -166,9 +173,13 @@ class KheperaAvoidance:
         return r
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum."""
+        """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
+        to the robot's limit, the turn kept)."""
         wheels = np.asarray(u, dtype=np.float64) * self.cfg.max_wheel_speed / self.cfg.output_scale
         wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
+        if self.cfg.robot_limit > 0.0:
+            wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
+                                           self.cfg.robot_limit))  # fmt: skip
         self._last_wheels = wheels
         return wheels
 

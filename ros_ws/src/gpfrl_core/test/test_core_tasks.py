@@ -111,6 +111,18 @@ def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     np.testing.assert_allclose(task.wheel_speeds([36000.0, 0.0]), [0.0833, 0.0])
 
 
+def test_the_robots_limit_scales_both_wheels_and_is_what_the_reward_credits() -> None:
+    """A real robot limited to 0.05 m/s (the driver's max_wheel_speed): the learner's turn is
+    kept (each wheel clamped alone would make 0.05, 0.05 of 0.0833, 0.0417: no turn at all)."""
+    cfg = KheperaTaskConfig(robot_limit=0.05, progress=1.0, progress_from="commanded")
+    task = KheperaAvoidance(cfg)
+    wheels = task.wheel_speeds([12000.0, 6000.0])  # 0.0833 and 0.04165 m/s asked
+    np.testing.assert_allclose(wheels, [0.05, 0.025])
+    # the progress term credits what the robot is commanded: (0.05 + 0.025) / 2 / 0.0833
+    np.testing.assert_allclose(task.reward(np.zeros(4)), [0.075 / 2 / 0.0833] * 4)
+    np.testing.assert_allclose(task.wheel_speeds([1200.0, -600.0]), [0.00833, -0.004165])
+
+
 def test_cartpole_task_through_the_interface() -> None:
     cp = CartPoleBalance(CartPoleTaskConfig())
     x = cp.observe([2.4, 0.0, 0.0, 0.0])

@@ -98,7 +98,9 @@ def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(
     frozen.wait_for_output(f"loaded policy {policy}")
     _, pub, commands, _ = _khepera_io(node_factory, f"{ns}b")
     _feed(pub, commands, _readings(10, seed=2))
+    before = policy.stat().st_mtime_ns
     frozen.stop()
+    assert policy.stat().st_mtime_ns == before  # a frozen policy is never written
     again = GPFRL.load(policy)
     np.testing.assert_array_equal(again.w, saved.w)
     np.testing.assert_array_equal(again.v, saved.v)
@@ -232,13 +234,52 @@ def test_bad_parameters_are_refused_naming_the_parameter(
     assert len(lines) == 1 and lines[0].startswith(f"gpfrl_node: {message}"), out.stderr
 
 
-def test_a_policy_that_cannot_be_saved_makes_the_exit_code_1(
+def test_a_policy_that_cannot_be_saved_is_refused_at_start_or_fails_the_exit_code(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("not a folder\n")
-    node = _start(ros_process, f"/t{uuid.uuid4().hex[:8]}", blocker / "policy.npz",
+    run = subprocess.run([str(NODE), "--ros-args", "-p", f"policy_file:={blocker / 'p.npz'}"],
+                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert run.returncode == 2, run.stderr
+    assert "parameter 'policy_file': the policy could not be saved" in run.stderr
+    # writable at start, not any more when it stops: exit code 1, no word of a save
+    folder = tmp_path / "policies"
+    folder.mkdir()
+    node = _start(ros_process, f"/t{uuid.uuid4().hex[:8]}", folder / "policy.npz",
                   "save_period:=0.0")  # fmt: skip
     node.wait_for_output("task khepera_avoidance")
+    folder.rmdir()
+    folder.write_text("the folder is gone\n")
     assert node.stop(check=False) == 1
     assert "cannot save the policy" in node.output()
+    assert "saved the policy" not in node.output()
+
+
+def _frozen_run(policy: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(NODE), "--ros-args", "-p", "learning:=false",
+                           "-p", f"policy_file:={policy}"],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+
+
+def test_a_frozen_run_needs_a_trained_finite_policy_and_never_writes_it(tmp_path: Path) -> None:
+    from gpfrl_core import GPFRL
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    missing = tmp_path / "mistyped.npz"
+    run = _frozen_run(missing)
+    assert run.returncode == 2 and "learning is off and there is no policy" in run.stderr
+    assert not missing.exists()  # and nothing was written there
+    cfg = load_task_file(task_file_path("khepera_avoidance")).learner
+    untrained = tmp_path / "untrained.npz"
+    GPFRL(cfg).save(untrained)
+    run = _frozen_run(untrained)
+    assert run.returncode == 2 and "untrained (0 learning steps)" in run.stderr, run.stderr
+    diverged = GPFRL(cfg)
+    diverged.reset(np.zeros(4))
+    diverged.step(np.zeros(4), 0.0)
+    diverged.state.w[0, 0] = np.nan
+    path = tmp_path / "diverged.npz"
+    diverged.save(path)
+    run = _frozen_run(path)
+    assert run.returncode == 2 and "not finite" in run.stderr, run.stderr

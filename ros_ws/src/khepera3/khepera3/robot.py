@@ -131,6 +131,17 @@ def units_per_m_s(firmware_version: int | None, override_per_mm_s: float = 0.0) 
     return speed_factor_for_firmware(firmware_version)
 
 
+def limit_wheels(left: float, right: float, limit: float) -> tuple[float, float]:
+    """Wheel speeds (m/s) scaled by one factor so that neither exceeds ``limit``: the ratio of
+    the wheels, and so the curvature of the path, is kept (clamping each wheel on its own
+    would turn the robot less than it was told to)."""
+    peak = max(abs(left), abs(right))
+    if peak <= limit:
+        return left, right
+    scale = limit / peak
+    return left * scale, right * scale
+
+
 def speed_to_units(speed: float, factor: float) -> int:
     """A wheel speed in m/s as firmware units (``factor`` units per m/s), rounded, limited to
     +-:data:`SPEED_MAX_UNITS` (what a ``D`` command may carry)."""

@@ -23,7 +23,8 @@
     request_timeout: 0.25
     # Times a timed-out or malformed request is sent again (after flushing the input).
     retries: 1
-    # m/s: each wheel command is clamped to [-max_wheel_speed, max_wheel_speed].
+    # m/s: a command whose faster wheel exceeds this is scaled down, both wheels by one factor
+    # (the turn kept).
     # (The firmware's regulated maximum is 43000 units: 0.299 m/s before firmware 3.0,
     # 0.197 m/s from 3.0 on; the dissertation drove at up to 12000 units, about 0.083 m/s.)
     max_wheel_speed: 0.2

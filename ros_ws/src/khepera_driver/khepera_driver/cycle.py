@@ -8,7 +8,8 @@ what it reports through :class:`CycleEvents`.
 
 One step, with the link open: read the IR readings (``N``) and the wheel speeds (``E``),
 report the speeds (m/s) then the readings, then send the wheel command (``D``). The command is
-the latest accepted one (each wheel clamped to ``max_wheel_speed``), or a stop when it is older
+the latest accepted one (both wheels scaled by one factor so that neither exceeds
+``max_wheel_speed``, :func:`khepera3.robot.limit_wheels`), or a stop when it is older
 than ``command_timeout`` (the watchdog). Three steps in a row without any reply close the link;
 a closed link is reopened after a back-off that starts at :data:`FIRST_BACKOFF` and doubles up
 to ``reconnect_max_interval`` (back to the start after a successful connection).
@@ -35,7 +36,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from khepera3.protocol import Firmware, IrReply, ReplyError, WheelSpeeds
-from khepera3.robot import speed_to_units, units_per_m_s, units_to_speed
+from khepera3.robot import limit_wheels, speed_to_units, units_per_m_s, units_to_speed
 from khepera_driver.client import LinkDown, LinkError, LinkTimeout
 
 #: Cycles in a row without any reply before the link is closed and reopened.
@@ -44,6 +45,10 @@ FIRST_BACKOFF = 0.1  # s before the first reconnection attempt; doubles up to th
 RATE_WINDOW = 2.0  # s over which the loop rate is measured
 WARNING_EVERY = 1.0  # s: a repeated warning (same kind) is logged at most this often
 WAITING_EVERY = 5.0  # s: the same for "lockstep: waiting for a controller"
+CANNOT_CONNECT_EVERY = 10.0  # s: the same for a port that cannot be opened or does not answer
+#: What usually keeps a Khepera III's Bluetooth serial port from opening or answering.
+USUAL_CAUSES = ("the port not bound (sudo rfcomm bind /dev/rfcomm0 <robot address>), this user "
+                "not in the dialout group, the robot off, asleep or out of range")  # fmt: skip
 
 
 class Link(Protocol):
@@ -123,6 +128,7 @@ class DriverCycle:
         self._stopped_by_watchdog = True
         self._next_connect = -math.inf
         self._silent_cycles = 0
+        self._attempts = 0  # connection attempts since the last success
         self._cycle_times: deque[float] = deque()
         # lock-step: clock() when the reading now awaiting its command was reported
         self._awaiting_since: float | None = None
@@ -151,13 +157,12 @@ class DriverCycle:
         self._warn(f"reject {source}", f"{source}: {why}")
 
     def accept(self, left: float, right: float, source: str) -> None:
-        """A wheel command (m/s) from ``source``: clamped, it is the one to send from now on;
+        """A wheel command (m/s) from ``source``: limited, it is the one to send from now on;
         in lock-step it answers the reading awaiting one and is sent at once."""
         if not (math.isfinite(left) and math.isfinite(right)):
             self.reject(source, f"refused non-finite wheel command [{left}, {right}]")
             return
-        limit = self.settings.max_wheel_speed
-        self.command = (max(-limit, min(limit, left)), max(-limit, min(limit, right)))
+        self.command = limit_wheels(left, right, self.settings.max_wheel_speed)
         self._command_time = self.clock()
         if self._awaiting_since is not None:
             with self._io:
@@ -184,10 +189,17 @@ class DriverCycle:
 
     def _connect(self) -> None:
         """Open the link; its first command is a stop (whatever the robot did before, it
-        stands still until the cycle sends a command of its own), then ``B``."""
+        stands still until the cycle sends a command of its own), then ``B``. A port that
+        cannot be opened, or opens but does not answer, is said every
+        :data:`CANNOT_CONNECT_EVERY` s with the attempts so far and the usual causes."""
         s = self.settings
+        self._attempts += 1
         try:
             self.link.open()
+        except LinkError as error:
+            self._cannot_connect("open", f"cannot open {s.port} ({error})")
+            return
+        try:
             self.link.stop()
             try:
                 self.firmware = self.link.firmware()
@@ -198,10 +210,12 @@ class DriverCycle:
             version = self.firmware.version if self.firmware else None
             self.units_per_m_s = units_per_m_s(version, s.speed_factor)
         except (LinkError, ReplyError) as error:
-            self._link_failed(f"connecting: {error}")
+            self._cannot_connect("answer", f"{s.port} opened but the robot does not answer "
+                                 f"({error})")  # fmt: skip
             return
         self.backoff = FIRST_BACKOFF
         self._silent_cycles = 0
+        self._attempts = 0
         self.counts["connects"] += 1
         fw = f"{self.firmware.version}.{self.firmware.revision}" if self.firmware else "?"
         self.events.log_info(
@@ -209,15 +223,22 @@ class DriverCycle:
             f"{self.units_per_m_s / 1000:g} speed units per mm/s"
         )
 
-    def _link_failed(self, why: str) -> None:
+    def _cannot_connect(self, kind: str, why: str) -> None:
+        self._link_failed(f"connecting: {why}", quiet=True)
+        wait = self._next_connect - self.clock()
+        self._warn(f"connect: {kind}", f"{why}; attempt {self._attempts}, the next in "
+                   f"{wait:.1f} s. Usual causes: {USUAL_CAUSES}",
+                   CANNOT_CONNECT_EVERY)  # fmt: skip
+
+    def _link_failed(self, why: str, quiet: bool = False) -> None:
         """Give up on the link: a stop written first if the port is still open (without
         waiting for a reply it may never give), then closed; the next attempt scheduled, the
-        wait doubling each time."""
+        wait doubling each time. ``quiet``: the caller says why."""
         was_open = self.link.is_open
         if was_open:
             self.link.send_stop()
         self.link.close()
-        if was_open or why != self.last_error:
+        if not quiet:
             self.events.log_warning(f"link to {self.settings.port} lost ({why}); retrying")
         self.last_error = why
         self._next_connect = self.clock() + self.backoff

@@ -53,7 +53,8 @@ class DriverSettings:
     )
     request_timeout: float = param(0.25, "s to wait for each reply", above=0.0)
     retries: int = param(1, "times a timed-out or malformed request is retried", minimum=0)
-    max_wheel_speed: float = param(0.2, "m/s; wheel commands are clamped to +-this", above=0.0)
+    max_wheel_speed: float = param(0.2, "m/s; a command with a faster wheel is scaled down, "
+                                   "both wheels by one factor", above=0.0)  # fmt: skip
     ir_full_scale: float = param(
         4000.0, "raw IR reading that normalises to 1 on ir/proximity", above=0.0
     )

@@ -146,10 +146,10 @@ def test_a_cycle_reads_reports_then_sends_the_command() -> None:
     cycle.step()
     assert link.sent == ["N", "E", "D,0,0"]  # no command yet: a stop
     assert events.speeds == [pytest.approx((0.1, -0.05))] and events.readings == [IR]
-    cycle.accept(0.05, 1.0, "test")  # the right wheel clamped to max_wheel_speed
+    cycle.accept(0.05, 1.0, "test")  # scaled to max_wheel_speed (0.2), the turn kept
     clock.advance(0.05)
     cycle.step()
-    assert link.sent[-1] == f"D,{round(0.05 * V3)},{round(0.2 * V3)}"
+    assert link.sent[-1] == f"D,{round(0.01 * V3)},{round(0.2 * V3)}"
     assert cycle.counts["cycles"] == 2
 
 
@@ -333,3 +333,25 @@ def test_loop_rate_over_the_last_two_seconds() -> None:
     assert cycle.loop_rate() == pytest.approx(20.0)
     clock.advance(2.5)
     assert cycle.loop_rate() == 0.0  # stalled
+
+
+def test_a_port_that_cannot_be_opened_is_said_every_10_s_with_the_usual_causes() -> None:
+    clock = Clock()
+    link, events = FakeLink(clock), Events()
+    link.present = False
+    cycle = DriverCycle(link, Settings(), events, clock)  # type: ignore[arg-type]
+    for _ in range(2500):  # 25 s
+        cycle.step()
+        clock.advance(0.01)
+    said = [w for w in events.warnings if w.startswith("cannot open /dev/fake")]
+    assert len(said) == 3, events.warnings  # at 0, 10 and 20 s
+    assert "attempt 1," in said[0] and "rfcomm bind" in said[0] and "dialout" in said[0]
+    attempts = [int(w.split("attempt ")[1].split(",")[0]) for w in said]
+    assert attempts[0] < attempts[1] < attempts[2]
+    # it opens but the robot is silent: said so, not "cannot open"
+    link.present, link.silent = True, True
+    events.warnings.clear()
+    for _ in range(300):
+        cycle.step()
+        clock.advance(0.01)
+    assert events.warnings and "opened but the robot does not answer" in events.warnings[0]

@@ -199,7 +199,7 @@ def test_wheel_commands_reach_the_peer_in_firmware_units(
     assert f"D,{expected[0]},{expected[1]}".encode() in peer.received
 
 
-def test_cmd_vel_clamping_and_refused_commands(start_driver, peer, commander) -> None:
+def test_cmd_vel_limiting_and_refused_commands(start_driver, peer, commander) -> None:
     from geometry_msgs.msg import Twist
     from std_msgs.msg import Float64MultiArray
 
@@ -207,12 +207,18 @@ def test_cmd_vel_clamping_and_refused_commands(start_driver, peer, commander) ->
     twist = Twist()
     twist.linear.x, twist.angular.z = 0.1, 0.5  # wheels 0.1 -+ 0.5 * 0.08841 / 2
     command_until(commander, twist, lambda: peer.wheels == (17038, 26706), "cmd_vel")
-    command_until(commander, wheel_cmd(1.0, -1.0), lambda: peer.wheels == (43744, -43744), "clamp")
+    command_until(commander, wheel_cmd(1.0, -1.0), lambda: peer.wheels == (43744, -43744), "limit")
+    # a turn faster than max_wheel_speed keeps its ratio (each wheel clamped alone: 1 to 1)
+    command_until(commander, wheel_cmd(0.4, 0.1), lambda: peer.wheels == (43744, 10936), "ratio")
+    twist.linear.x, twist.angular.z = 0.3, 2.0  # both wheels above 0.2 m/s, a left turn
+    half = 2.0 * robot.WHEEL_BASE / 2.0
+    want = round((0.3 - half) / (0.3 + half) * 43744)
+    command_until(commander, twist, lambda: peer.wheels == (want, 43744), "cmd_vel ratio")
     for bad in ([math.nan, 0.1], [0.1, math.inf], [0.1]):
         commander.wheel_cmd.publish(Float64MultiArray(data=bad))
     wait_for(lambda: node.cycle.counts["rejected_commands"] == 3, what="three refused commands")
     time.sleep(0.1)  # a few cycles: the refused commands must not have reached the robot
-    assert peer.wheels == (43744, -43744)
+    assert peer.wheels[1] == 43744
 
 
 def test_watchdog_stops_the_wheels(start_driver, peer, commander) -> None:
@@ -275,7 +281,7 @@ def test_lockstep_stops_the_wheels_when_no_answer_comes(start_driver, peer, comm
     wait_for(lambda: len(peer.commands("N")) >= 3, timeout=5.0, what="three readings")
     assert set(peer.commands("D")) == {b"D,0,0"}
     assert node.cycle.counts["lockstep_timeouts"] >= 2
-    n, d = len(peer.commands("N")), len(peer.commands("D"))
+    n, d = len(peer.commands("N")), len(peer.commands("D")) - 1  # the connection's own stop
     assert n - 1 <= d <= n  # one stop per unanswered reading, the newest may still wait
 
 
@@ -428,7 +434,9 @@ def test_the_executable_survives_a_missing_port(ros_workspace, ros_process, tmp_
     driver = ros_process(
         _executable(ros_workspace), "--ros-args", "-p", f"port:={tmp_path / 'absent'}"
     )
-    driver.wait_for_output("retrying")
+    driver.wait_for_output("Usual causes")  # what a new user needs to hear
+    assert f"cannot open {tmp_path / 'absent'}" in driver.output()
+    assert "attempt 1," in driver.output() and "rfcomm bind" in driver.output()
     time.sleep(0.5)
     assert driver.running()
     assert driver.stop() == 0
