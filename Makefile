@@ -16,7 +16,7 @@ SRC_LIST := .cache/make/src-files
 SRC_FILES := $(shell find ros_ws/src -type f -not -path '*/test/*' -not -path '*/__pycache__/*' \
                 -not -name '*.pyc' -not -path '*.egg-info/*' 2>/dev/null | LC_ALL=C sort)
 
-.PHONY: venv build test lint demo bench constraints clean distclean FORCE
+.PHONY: venv build test lint demo robot bench constraints clean distclean FORCE
 
 venv: $(VENV_STAMP)
 
@@ -59,6 +59,13 @@ lint: $(VENV_STAMP)
 # ARGS='--task cartpole' or '--task dc_motor': the plant graph, results under runs/<task>-<time>/.
 demo: $(BUILD_STAMP)
 	tools/isolated python -m gpfrl_bringup.khepera_demo $(ARGS)
+
+# The real robot (pip path, where ros2 launch does not exist): the khepera_real graph, DDS
+# discovery limited to this host; results under runs/robot-<time>/ (ARGS='--port /dev/rfcomm0
+# --policy runs/khepera-<time>/policy.npz').
+robot: $(BUILD_STAMP)
+	source tools/env.sh && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && \
+	  python -m gpfrl_bringup.robot $(ARGS)
 
 # Every benchmark with its default seed; each writes results.json and PNGs under runs/bench/.
 bench: $(BUILD_STAMP)

@@ -16,8 +16,8 @@ import pytest
 import yaml
 
 from gpfrl_bringup import graphs
+from gpfrl_bringup.graph_run import command
 from gpfrl_bringup.graphs import NodeSpec
-from gpfrl_bringup.khepera_demo import command
 from tests.rosfixtures import wait_for
 
 REPO = Path(__file__).resolve().parents[1]
@@ -172,7 +172,7 @@ def _trained_policy(path: Path) -> None:
 
 
 def _start_graph(ros_process: Any, nodes: tuple[NodeSpec, ...], tmp: Path) -> tuple[str, dict]:
-    """The graph's nodes as `make demo` starts them (khepera_demo.command), in a namespace."""
+    """The graph's nodes as `make demo` starts them (graph_run.command), in a namespace."""
     ns = f"/g{uuid.uuid4().hex[:8]}"
     params_dir = tmp / f"params{ns.replace('/', '-')}"
     params_dir.mkdir()

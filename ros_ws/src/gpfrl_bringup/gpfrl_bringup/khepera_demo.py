@@ -50,9 +50,7 @@ import bisect
 import itertools
 import json
 import math
-import os
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -61,34 +59,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-from ament_index_python.packages import get_package_prefix, get_package_share_directory
-
 from gpfrl_bringup import graphs
-from gpfrl_bringup.graphs import NodeSpec
+from gpfrl_bringup.graph_run import GraphRun, Monitor
 from gpfrl_core import trials
 
 TASKS = ("khepera", *graphs.PLANTS)
-
-
-def executable(package: str, name: str) -> str:
-    """The installed executable ``name`` of ``package`` (where ``ros2 run`` looks)."""
-    path = Path(get_package_prefix(package)) / "lib" / package / name
-    if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: build the workspace (make build)")
-    return str(path)
-
-
-def command(spec: NodeSpec, params_dir: Path) -> list[str]:
-    """What ``ros2 run`` / ``ros2 launch`` start for ``spec``: the executable with its installed
-    parameter file, then a file of the graph's parameters (``params_dir/<node>.yaml``: YAML keeps
-    each value's type, "" and "true" included), then the remappings."""
-    shipped = Path(get_package_share_directory(spec.package)) / "config" / f"{spec.param_file}.yaml"
-    own = params_dir / f"{spec.name}.yaml"
-    own.write_text(yaml.safe_dump({"/**": {"ros__parameters": dict(spec.parameters)}}))
-    remaps = [w for a, b in spec.remappings for w in ("-r", f"{a}:={b}")]
-    return [executable(spec.package, spec.executable), "--ros-args", "--params-file",
-            str(shipped), "--params-file", str(own), *remaps]  # fmt: skip
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -157,25 +132,6 @@ class Watch:
             kind, method = WATCHED[topic]
             getattr(w, method)(deserialize_message(data, message_class(kind)))
         return w
-
-
-def start(command: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:
-    with log.open("wb") as f:
-        return subprocess.Popen(command, stdout=f, stderr=subprocess.STDOUT, env=env,
-                                stdin=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
-
-
-def stop(proc: subprocess.Popen[bytes], name: str, timeout: float = 10.0) -> int:
-    """SIGINT, then SIGKILL after ``timeout``; returns the exit code."""
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            print(f"khepera_demo: {name} did not stop in {timeout:g} s: killed", file=sys.stderr)
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    return proc.returncode
 
 
 def summarise(w: Watch, minutes: float) -> dict[str, Any]:
@@ -390,69 +346,6 @@ def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Pat
     plt.close(fig)
 
 
-class Monitor:
-    """The demo's own node: ``subscribe`` gives it its subscriptions, served on a thread as
-    fast as they come; :meth:`watch` only looks at what they gathered."""
-
-    def __init__(self, subscribe: Callable[[Any], None]) -> None:
-        import rclpy
-
-        from gpfrl_ros import spin_until
-
-        rclpy.init(args=[])
-        self.node = rclpy.create_node("khepera_demo_monitor")
-        subscribe(self.node)
-        self._closing = threading.Event()
-        self._spinner = threading.Thread(target=spin_until, args=(self.node, self._closing),
-                                         daemon=True)  # fmt: skip
-        self._spinner.start()
-
-    def watched(self, publisher: str, recorded: bool) -> bool:
-        """Whether every topic the node ``publisher`` publishes has its subscribers: the
-        recorder (if ``recorded``) and this node (for the topics it watches, whose publisher
-        it has seen too)."""
-        from rclpy.node import NodeNameNonExistentError
-
-        try:
-            topics = self.node.get_publisher_names_and_types_by_node(publisher, "/")
-        except NodeNameNonExistentError:
-            return False
-        mine = {s.topic_name for s in self.node.subscriptions}
-        names = [t for t, _ in topics if t not in ("/rosout", "/parameter_events")]
-        return bool(names) and all(
-            self.node.count_subscribers(t) >= int(recorded) + (t in mine)
-            and (t not in mine or self.node.count_publishers(t) >= 1)
-            for t in names
-        )
-
-    def watch(
-        self,
-        done: Callable[[], bool],
-        progress: Callable[[], str],
-        stop_event: threading.Event,
-        procs: dict[str, subprocess.Popen[bytes]],
-    ) -> None:
-        """Until ``done()``, a stop or a node's exit, with a progress line."""
-        t0 = time.monotonic()
-        while not stop_event.is_set() and not done():
-            time.sleep(0.5)
-            dead = [n for n, p in procs.items() if p.poll() is not None]
-            if dead:
-                print(f"\nkhepera_demo: {', '.join(dead)} exited early", file=sys.stderr)
-                break
-            sys.stdout.write(f"\r  {progress()} ({time.monotonic() - t0:.0f} s)".ljust(72))
-            sys.stdout.flush()
-        print()
-
-    def close(self) -> None:
-        import rclpy
-
-        self._closing.set()
-        self._spinner.join()  # (the callback it serves ends first, then its executor)
-        self.node.destroy_node()
-        rclpy.try_shutdown()
-
-
 def khepera_subscriptions(w: Watch) -> Callable[[Any], None]:
     """The ground truth of the simulator and the learner's reward, into ``w``."""
 
@@ -573,42 +466,27 @@ def main(argv: list[str] | None = None) -> int:
                   "max_trials": args.max_trials, "max_steps": args.max_steps,
                   "out": str(out)}  # fmt: skip
     print("khepera_demo: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    logs, params_dir = out / "logs", out / "params"
-    logs.mkdir(exist_ok=True)
-    params_dir.mkdir(exist_ok=True)
-    commands = {n.name: command(n, params_dir) for n in nodes}
-    procs: dict[str, subprocess.Popen[bytes]] = {}
+    run = GraphRun(nodes, out)
     watch, plant_watch = Watch(), PlantWatch()
     stop_event = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop_event.set())
     code = 0
     monitor: Monitor | None = None
     pw = plant_watch
+
+    def before(name: str) -> None:  # the driver once the simulator is up (kernels compiled)
+        deadline = time.monotonic() + 60.0
+        while name == "khepera_driver" and not link.exists():
+            if time.monotonic() > deadline or run.procs["khepera_sim"].poll() is not None:
+                log = run.log("khepera_sim")
+                raise RuntimeError(f"khepera_sim did not open its port: see {log}")
+            time.sleep(0.1)
+
     try:
         khepera = args.task == "khepera"
         monitor = Monitor(khepera_subscriptions(watch) if khepera else plant_subscriptions(pw))
-        for spec in nodes:  # in the graph's order
-            name = spec.name
-            if name == "khepera_driver":  # once the simulator is up (its kernels compiled)
-                deadline = time.monotonic() + 60.0
-                while not link.exists():
-                    if time.monotonic() > deadline or procs["khepera_sim"].poll() is not None:
-                        log = logs / "khepera_sim.log"
-                        raise RuntimeError(f"khepera_sim did not open its port: see {log}")
-                    time.sleep(0.1)
-            if spec is nodes[-1]:
-                # the last node starts the run (the driver's first reading, the plant's first
-                # state): first every topic of the others watched and recorded
-                deadline = time.monotonic() + 60.0
-                others = [n for n in procs if n != "mcap_recorder"]
-                while not all(monitor.watched(n, not args.no_record) for n in others):
-                    dead = [n for n in procs if procs[n].poll() is not None]
-                    if time.monotonic() > deadline or dead:
-                        raise RuntimeError(f"the topics of {', '.join(others)} were not all "
-                                           "watched and recorded in 60 s")  # fmt: skip
-                    time.sleep(0.1)
-            procs[name] = start(commands[name], logs / f"{name}.log", env)
+        run.start(monitor, not args.no_record, before)
+        procs = run.procs
         if khepera:
             goal = args.minutes * 60.0
             monitor.watch(lambda: watch.sim_time >= goal,
@@ -631,14 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:  # the reverse of the start, the recorder last (it records the others' last words)
         if monitor is not None:
             monitor.close()
-        order = [n for n in reversed(procs) if n != "mcap_recorder"] + ["mcap_recorder"]
-        for name in order:
-            if name in procs:
-                rc = stop(procs[name], name)
-                if rc not in (0, -signal.SIGINT):
-                    print(f"khepera_demo: {name} exited with {rc} (see {logs / (name + '.log')})",
-                          file=sys.stderr)  # fmt: skip
-                    code = code or 1
+        code = run.stop() or code
     if args.task == "khepera":
         if not args.no_record:  # whole, where a monitor on a loaded machine may lose a pose
             watch = Watch.from_recording(out / "recording")
