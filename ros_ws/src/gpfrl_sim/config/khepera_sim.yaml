@@ -43,7 +43,8 @@
     # Against an obstacle the wheels slip (E and R report the commanded motion) when true;
     # false: they stall as the body does (E and R report the motion made).
     wheels_slip: false
-    # Faults on demand. Extra delay before every reply, s. >= 0.
+    # Faults on demand. Round trip, s: each reply is due this long after its request arrived,
+    # requests in flight overlapping (a delay line, as over Bluetooth). >= 0.
     fault_latency: 0.0
     # Plus a uniform random delay in [0, this] s. >= 0.
     fault_latency_jitter: 0.0

@@ -19,6 +19,7 @@ import select
 import threading
 import time
 import tty
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,7 +69,9 @@ class KheperaSimSettings:
                                      "units)", minimum=0.0)  # fmt: skip
     wheels_slip: bool = param(False, "against an obstacle the wheels slip (E, R: the commanded "
                               "motion) instead of stalling")  # fmt: skip
-    fault_latency: float = param(0.0, "extra delay (s) before every reply", minimum=0.0,
+    fault_latency: float = param(0.0, "round trip (s): each reply is due this long after its "
+                                 "request arrived, requests in flight overlapping (a delay "
+                                 "line, as a Bluetooth link is)", minimum=0.0,
                                  read_only=False)  # fmt: skip
     fault_latency_jitter: float = param(0.0, "plus a uniform random delay in [0, this] s",
                                         minimum=0.0, read_only=False)  # fmt: skip
@@ -220,38 +223,47 @@ class KheperaSimNode(Node):
         link.close()
 
     def _serial_loop(self) -> None:
+        """Answer the link. With a latency fault the link is a delay line: each request is
+        answered when it arrives, its reply sent ``fault_latency`` (+ jitter) later, while
+        later requests are already on their way; replies leave in the order of the requests
+        (a serial link does not reorder)."""
+        due: deque[tuple[float, bytes]] = deque()  # (time.monotonic() to send, reply)
         while not self._stop.is_set():
             link = self.link
             if link is None:
+                due.clear()  # what was on its way is lost with the link
                 if time.monotonic() >= self._link_up_at:
                     self._open_link()
                 else:
                     self._stop.wait(0.02)
                 continue
-            ready, _, _ = select.select([link.master], [], [], 0.05)
-            if not ready:
-                continue
-            try:
-                data = os.read(link.master, 4096)
-            except OSError as error:
-                if error.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
-                    continue
-                if error.errno == errno.EIO:  # no slave side open (cannot happen: we hold one)
-                    self._stop.wait(0.02)
-                    continue
-                raise
-            with self.lock:
-                replies = self.server.feed(data)
-            for reply in replies:
+            wait = 0.05 if not due else min(0.05, max(0.0, due[0][0] - time.monotonic()))
+            ready, _, _ = select.select([link.master], [], [], wait)
+            if ready:
+                try:
+                    data = os.read(link.master, 4096)
+                except OSError as error:
+                    if error.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                        continue
+                    if error.errno == errno.EIO:  # no slave side open (cannot happen: we hold one)
+                        self._stop.wait(0.02)
+                        continue
+                    raise
+                arrived = time.monotonic()
+                with self.lock:
+                    replies = self.server.feed(data)
+                for reply in replies:
+                    f = self.faults
+                    at = arrived + f["fault_latency"] + f["fault_latency_jitter"] * (
+                        self.fault_rng.random())  # fmt: skip
+                    due.append((max(at, due[-1][0]) if due else at, reply))
+            while due and due[0][0] <= time.monotonic():
                 if self._stop.is_set() or self.link is not link:
                     break
-                self._send(link, reply)
+                self._send(link, due.popleft()[1])
 
     def _send(self, link: Link, reply: bytes) -> None:
         f, rng = self.faults, self.fault_rng
-        delay = f["fault_latency"] + f["fault_latency_jitter"] * rng.random()
-        if delay > 0.0 and self._stop.wait(delay):
-            return
         if rng.random() < f["fault_drop_probability"]:
             pass  # the reply is lost
         else:

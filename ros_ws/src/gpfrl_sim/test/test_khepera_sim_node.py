@@ -181,6 +181,20 @@ def test_latency_fault(ros_process, tmp_path):
             assert 0.2 <= time.monotonic() - t < 0.6
 
 
+def test_the_latency_fault_is_a_delay_line(ros_process, tmp_path):
+    """Requests in flight overlap, as over Bluetooth: five sent at once are all answered one
+    round trip later (not five round trips), in the order they were sent."""
+    _proc, link = start(ros_process, tmp_path, "fault_latency:=0.2")
+    with port(link, timeout=2.0) as s:
+        ask(s, b"B")
+        t = time.monotonic()
+        s.write(b"B\nE\nB\nE\nB\n")
+        got = [s.readline() for _ in range(5)]
+        took = time.monotonic() - t
+    assert [g[:1] for g in got] == [b"b", b"e", b"b", b"e", b"b"]
+    assert 0.2 <= took < 0.8, took  # one round trip (five in series: 1 s)
+
+
 def test_dropped_replies_fault(ros_process, tmp_path):
     _proc, link = start(ros_process, tmp_path, "fault_drop_probability:=0.5", "seed:=4")
     with port(link, timeout=0.3) as s:
