@@ -209,6 +209,13 @@ def khepera_sim() -> Graph:
             Arg("seed", 0, "seed of the simulator and of the learner"),
             Arg("rate_hz", 100.0, "driver cycles per wall second; each advances 0.05 simulated "
                 "s (100: 5x real time at most)"),
+            Arg("lockstep", True, "true: the simulator advances one control period per reading "
+                "and the driver waits for each command (a run depends on its seed only); false: "
+                "the simulator in real time, the driver free-running at rate_hz"),
+            Arg("latency", 0.0, "the simulated link's round trip, s (Bluetooth: 0.1-0.15)"),
+            Arg("jitter", 0.0, "plus a uniform random delay in [0, this] s"),
+            Arg("command_timeout", 5.0, "s: in lock-step how long a reading waits for its "
+                "command; free-running, the watchdog's"),
             _learning(True),
             _policy_file(TASK),
             Arg("task_file", "", "task file of the learner; empty: the shipped one"),
@@ -221,11 +228,11 @@ def khepera_sim() -> Graph:
                 "task_file": "{task_file}", "seed": "{seed}"}),
             NodeSpec("gpfrl_sim", "khepera_sim", "khepera_sim", {
                 "world": "{world}", "port_link": "{port_link}", "seed": "{seed}",
-                "step_on_request": True, "control_period": 0.05}),
-            # command_timeout: in lock-step a reading waits this long for its command
+                "step_on_request": "{lockstep}", "control_period": 0.05,
+                "fault_latency": "{latency}", "fault_latency_jitter": "{jitter}"}),
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
-                "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": True,
-                "command_timeout": 5.0}),
+                "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": "{lockstep}",
+                "command_timeout": "{command_timeout}"}),
         ),
     )  # fmt: skip
 

@@ -50,6 +50,7 @@ import bisect
 import itertools
 import json
 import math
+import shutil
 import signal
 import sys
 import threading
@@ -64,6 +65,12 @@ from gpfrl_bringup.graph_run import GraphRun, Monitor
 from gpfrl_core import trials
 
 TASKS = ("khepera", *graphs.PLANTS)
+#: ``--link``: the khepera_sim graph's arguments besides the lock-step default
+LINKS: dict[str, dict[str, Any]] = {
+    "lockstep": {},
+    "bluetooth": {"lockstep": False, "latency": 0.12, "jitter": 0.03, "rate_hz": 20.0,
+                  "command_timeout": 0.5},
+}
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -86,6 +93,7 @@ class Watch:
     collision_times: list[float] = field(default_factory=list)
     rewards: list[tuple[float, float]] = field(default_factory=list)  # t, mean over agents
     driver: dict[str, str] = field(default_factory=dict)  # the driver's last diagnostics
+    loop_rates: list[float] = field(default_factory=list)  # Hz, each diagnostics' (connected)
 
     def pose(self, msg: Any) -> None:
         """``sim/pose`` (geometry_msgs/PoseStamped): the ground truth and its time."""
@@ -111,6 +119,9 @@ class Watch:
         for status in msg.status:
             if status.name.startswith("khepera_driver"):
                 self.driver = {kv.key: kv.value for kv in status.values}
+                rate = float(self.driver.get("loop rate (Hz)", "nan"))
+                if self.driver.get("connected") == "true" and rate > 0.0:
+                    self.loop_rates.append(rate)
 
     @classmethod
     def from_recording(cls, folder: Path) -> Watch:
@@ -165,7 +176,19 @@ def summarise(w: Watch, minutes: float) -> dict[str, Any]:
         # from the driver's last diagnostics (None: none seen); non-zero: not the seed's path
         **{key.replace(" ", "_"): (int(w.driver[key]) if key in w.driver else None)
            for key in LOCKSTEP_COUNTERS},
+        # the driver's cycles per wall second (mean of its diagnostics) and round trip
+        "loop_rate_hz": (round(sum(w.loop_rates) / len(w.loop_rates), 2) if w.loop_rates
+                         else None),
+        "round_trip_ms": _number(w.driver.get("round trip mean (ms)")),
     }  # fmt: skip
+
+
+def _number(text: str | None) -> float | None:
+    try:
+        value = float(text) if text is not None else math.nan
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
 
 
 def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
@@ -404,6 +427,14 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         default=100.0,
         help="driver cycles per wall second; each advances 50 simulated ms (100)",
     )
+    k.add_argument("--link", choices=sorted(LINKS), default="lockstep",
+                   help="lockstep (the default: a run depends on its seed only) or bluetooth: "
+                   "the simulator in real time behind a 120 ms round trip with 30 ms of "
+                   "jitter, the driver free-running at 20 Hz, as on the robot")  # fmt: skip
+    k.add_argument("--policy", type=Path, default=None,
+                   help="start from this policy (.npz, copied into --out) instead of scratch")
+    k.add_argument("--frozen", action="store_true",
+                   help="learning off: only exploit --policy (a rehearsal for the robot)")
     plant = p.add_argument_group("cartpole, dc_motor")
     plant.add_argument(
         "--balance",
@@ -431,6 +462,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         help="dc_motor: reference levels the figures are taken over (2)",
     )
     args = p.parse_args(argv)  # fmt: skip
+    if args.frozen and args.policy is None:
+        p.error("--frozen needs --policy (a learned policy to exploit)")
+    if args.policy is not None and not args.policy.is_file():
+        p.error(f"--policy {args.policy}: no such file")
     if args.minutes <= 0 or args.rate <= 0 or min(args.balance, args.max_steps) < 0:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
     if args.max_trials < 1:
@@ -449,16 +484,23 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     link = out.resolve() / "khepera3.pty"
     policy = out.resolve() / "policy.npz"
-    if policy.exists():
+    if args.policy is not None:  # on a copy: the policy given stays as it was
+        if args.policy.resolve() != policy:
+            shutil.copyfile(args.policy, policy)
+    elif policy.exists():
         policy.unlink()  # a demo learns from scratch
     record = {"record": not args.no_record, "output": str(out.resolve() / "recording")}
     if args.task == "khepera":
+        link_args = LINKS[args.link] if args.link != "lockstep" else {"rate_hz": args.rate}
         nodes = graphs.khepera_sim().resolve(
-            world=args.world, port_link=str(link), seed=args.seed, rate_hz=args.rate,
-            policy_file=str(policy), task_file=args.task_file, **record)  # fmt: skip
+            world=args.world, port_link=str(link), seed=args.seed, policy_file=str(policy),
+            task_file=args.task_file, learning=not args.frozen, **link_args,
+            **record)  # fmt: skip
         params = {"minutes": args.minutes, "world": args.world, "seed": args.seed,
-                  "task_file": args.task_file or "(shipped)", "driver_rate_hz": args.rate,
-                  "control_period_s": 0.05, "out": str(out)}  # fmt: skip
+                  "task_file": args.task_file or "(shipped)", "link": args.link,
+                  "driver_rate_hz": link_args["rate_hz"], "control_period_s": 0.05,
+                  "policy": str(args.policy) if args.policy else "(scratch)",
+                  "learning": not args.frozen, "out": str(out)}  # fmt: skip
     else:
         nodes = graphs.plant().resolve(plant=args.task, policy_file=str(policy), seed=args.seed,
                                        **record)  # fmt: skip
@@ -520,9 +562,10 @@ def main(argv: list[str] | None = None) -> int:
         plot(watch, summary, out / "khepera_demo.png")
         print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
-              f"{summary['forward_m']} m forward; results in {out}")  # fmt: skip
+              f"{summary['forward_m']} m forward; driver loop {summary['loop_rate_hz']} Hz, "
+              f"round trip {summary['round_trip_ms']} ms; results in {out}")  # fmt: skip
         broken = {k: summary[k] for k in ("lockstep_timeouts", "watchdog_stops") if summary[k]}
-        if broken:
+        if broken and args.link == "lockstep":
             print(f"khepera_demo: warning: the driver stopped the wheels for want of a command "
                   f"({broken}): this run left the lock-step path of seed {args.seed} (a loaded "
                   "machine?); its figures are not that seed's", file=sys.stderr)  # fmt: skip
