@@ -38,6 +38,8 @@ from khepera_driver.client import KheperaClient, LinkStats
 from khepera_driver.cycle import DriverCycle
 
 DIAGNOSTICS_PERIOD = 1.0  # s
+SLOW_WARNING_EVERY = 10.0  # s between warnings that the loop runs below 80 % of rate_hz
+REQUESTS_PER_CYCLE = 3  # N, E, D, one after the other
 
 
 @dataclass(frozen=True)
@@ -175,6 +177,12 @@ class KheperaDriver(Node):
         elif rate < 0.8 * s.rate_hz:
             status.level = DiagnosticStatus.WARN
             status.message = f"connected, loop at {rate:.1f} Hz of {s.rate_hz:g}"
+            if not s.lockstep and rate > 0.0:  # (in lock-step the controller sets the pace)
+                self.get_logger().warning(
+                    f"the loop runs at {rate:.1f} Hz, below 80 % of rate_hz {s.rate_hz:g}: one "
+                    f"decision per {1.0 / rate:.2f} s where {1.0 / s.rate_hz:.2f} s is due (round "
+                    f"trips of {st.mean_rtt * 1000:.0f} ms, {REQUESTS_PER_CYCLE} requests a cycle)",
+                    throttle_duration_sec=SLOW_WARNING_EVERY)  # fmt: skip
         else:
             status.level, status.message = DiagnosticStatus.OK, "connected"
 

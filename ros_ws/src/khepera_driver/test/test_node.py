@@ -430,6 +430,19 @@ def test_shutdown_stops_the_wheels(ros_workspace, ros_process, peer, commander, 
     assert "wheels stopped; closing the port" in driver.output()
 
 
+def test_a_loop_below_80_percent_of_its_rate_is_said(ros_workspace, ros_process, peer) -> None:
+    """Over a Bluetooth round trip the stop-and-wait loop cannot keep 20 Hz: the console says
+    so (the diagnostics alone are easy to miss)."""
+    peer.latency = BLUETOOTH
+    driver = ros_process(
+        _executable(ros_workspace), "--ros-args", "-p", f"port:={peer.port}",
+        "-p", "rate_hz:=20.0",
+    )  # fmt: skip
+    driver.wait_for_output("below 80 % of rate_hz 20", timeout=20.0)
+    assert "round trips of" in driver.output()
+    assert driver.stop() == 0
+
+
 def test_the_executable_survives_a_missing_port(ros_workspace, ros_process, tmp_path) -> None:
     driver = ros_process(
         _executable(ros_workspace), "--ros-args", "-p", f"port:={tmp_path / 'absent'}"
