@@ -82,7 +82,7 @@ def play(
     """One play ``t`` of method ``kind`` from fresh values; returns the trials cut at
     ``t.max_steps``."""
     cells = g.size * g.size
-    goal = gridworld.state_index(g.goal_m, g.goal_n, g.size)
+    goal = gridworld.state_index(g.goal[0], g.goal[1], g.size)
     V = np.zeros(cells)
     V[goal] = 1.0
     Q = np.zeros((cells, 4))

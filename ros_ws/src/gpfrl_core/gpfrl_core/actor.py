@@ -122,15 +122,9 @@ def gradient_factors(
 
 
 @kernel
-def actor_update(
-    w: NDArray[np.float64],
-    alpha: float,
-    rbar: NDArray[np.float64],
-    e: NDArray[np.float64],
-    g: NDArray[np.float64],
-    lo: float,
-    hi: float,
-) -> None:
+def actor_update(w: NDArray[np.float64], alpha: float, rbar: NDArray[np.float64],
+                 e: NDArray[np.float64], g: NDArray[np.float64], lo: float,
+                 hi: float) -> None:  # fmt: skip
     """Appendix D's actor step, ``w_jk += alpha * rbar_k * e_jk * g_jk``, then ``w`` clamped to
     ``[lo, hi]`` (appendix D: +-5; appendix B: +-10; +-inf: none).
 

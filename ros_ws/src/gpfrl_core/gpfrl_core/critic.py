@@ -35,14 +35,9 @@ def predictions(M: NDArray[np.float64], v: NDArray[np.float64], p: NDArray[np.fl
 
 
 @kernel
-def internal_reinforcement(
-    r: NDArray[np.float64],
-    p: NDArray[np.float64],
-    p_old: NDArray[np.float64],
-    gamma: float,
-    form: int,
-    rbar: NDArray[np.float64],
-) -> None:
+def internal_reinforcement(r: NDArray[np.float64], p: NDArray[np.float64],
+                           p_old: NDArray[np.float64], gamma: float, form: int,
+                           rbar: NDArray[np.float64]) -> None:  # fmt: skip
     """Eq. 5.10 (``TD_TEXT``) or appendix C's form (``TD_APPENDIX_C``), per agent ``k``."""
     for k in range(rbar.shape[0]):
         if form == TD_APPENDIX_C:

@@ -57,13 +57,8 @@ def fuzzify(
 
 
 @kernel
-def firing_strengths(
-    mu: NDArray[np.float64],
-    rules: NDArray[np.int64],
-    tnorm: int,
-    floor: float,
-    M: NDArray[np.float64],
-) -> None:
+def firing_strengths(mu: NDArray[np.float64], rules: NDArray[np.int64], tnorm: int,
+                     floor: float, M: NDArray[np.float64]) -> None:  # fmt: skip
     """Eq. 5.5: ``M[j]`` = T-norm over the grades rule ``j`` uses, raised to at least ``floor``.
 
     ``tnorm`` is :data:`PRODUCT` (eq. 5.5) or :data:`MINIMUM` (appendix B, which also floors

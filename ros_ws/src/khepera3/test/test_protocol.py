@@ -83,31 +83,36 @@ def test_every_reply_type() -> None:
     assert protocol.parse_reply(b"e, 5 ,6") == WheelSpeeds(5, 6)  # spaces around fields
 
 
+#: Malformed replies by the error each must raise: (line, expected letter, message).
+MALFORMED: dict[type[ReplyError], list[tuple[bytes, str | None, str]]] = {
+    WrongReplyLetter: [
+        (b"e,1,2", "n", "expected reply 'n', got 'e'"), (b"$", "d", "got '\\$'"),
+        (b"z,Protocol error", None, "unknown reply letter 'z'"), (b"", "n", "got ''"),
+        (b"N,1", "n", "got 'N'"),
+    ],
+    WrongFieldCount: [
+        (b"n,1,2,3", "n", "needs 12 fields, got 3"), (IR_LINE + b",7", "n", "got 13"),
+        (b"d,0", "d", "needs 0 fields, got 1"), (b"e,1", "e", "got 1"),
+    ],
+    NonNumericField: [
+        (b"e,1,x", "e", "field 2"), (b"e,1.5,2", "e", "field 1"), (b"e,,2", "e", "field 1"),
+        (b"e,+1,2", "e", "field 1"), (b"e,1,\xff", "e", "field 2"),
+    ],
+    ValueOutOfRange: [
+        (b"n,4096,0,0,0,0,0,0,0,0,0,0,0", "n", "field 1 = 4096"),
+        (b"n,0,0,0,0,0,0,0,0,0,0,-1,0", "n", "field 11 = -1"),
+        (b"n,0,0,0,0,0,0,0,0,0,0,0,-1", "n", "field 12"),
+        (b"e,96001,0", "e", "96001"), (b"b,256,0", "b", "256"),
+        (b"e," + b"9" * 5000 + b",0", "e", "digits"),
+    ],
+}  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("line", "expect", "error", "match"),
-    [
-        (b"e,1,2", "n", WrongReplyLetter, "expected reply 'n', got 'e'"),
-        (b"$", "d", WrongReplyLetter, "got '\\$'"),
-        (b"z,Protocol error", None, WrongReplyLetter, "unknown reply letter 'z'"),
-        (b"", "n", WrongReplyLetter, "got ''"),
-        (b"N,1", "n", WrongReplyLetter, "got 'N'"),
-        (b"n,1,2,3", "n", WrongFieldCount, "needs 12 fields, got 3"),
-        (IR_LINE + b",7", "n", WrongFieldCount, "got 13"),
-        (b"d,0", "d", WrongFieldCount, "needs 0 fields, got 1"),
-        (b"e,1", "e", WrongFieldCount, "got 1"),
-        (b"e,1,x", "e", NonNumericField, "field 2"),
-        (b"e,1.5,2", "e", NonNumericField, "field 1"),
-        (b"e,,2", "e", NonNumericField, "field 1"),
-        (b"e,+1,2", "e", NonNumericField, "field 1"),
-        (b"e,1,\xff", "e", NonNumericField, "field 2"),
-        (b"n,4096,0,0,0,0,0,0,0,0,0,0,0", "n", ValueOutOfRange, "field 1 = 4096"),
-        (b"n,0,0,0,0,0,0,0,0,0,0,-1,0", "n", ValueOutOfRange, "field 11 = -1"),
-        (b"n,0,0,0,0,0,0,0,0,0,0,0,-1", "n", ValueOutOfRange, "field 12"),
-        (b"e,96001,0", "e", ValueOutOfRange, "96001"),
-        (b"b,256,0", "b", ValueOutOfRange, "256"),
-        (b"e," + b"9" * 5000 + b",0", "e", ValueOutOfRange, "digits"),
-    ],
-)
+    [(line, expect, error, match) for error, cases in MALFORMED.items()
+     for line, expect, match in cases],
+)  # fmt: skip
 def test_malformed_replies_raise_their_specific_error(
     line: bytes, expect: str | None, error: type[ReplyError], match: str
 ) -> None:

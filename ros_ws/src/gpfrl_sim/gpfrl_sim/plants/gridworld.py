@@ -46,10 +46,8 @@ class GridParams(NamedTuple):
     """Section 6.2.1.2.1: a 10x10 grid, start (1, 1), goal (5, 6); ``slip`` for section 6.2.1.3."""
 
     size: int = 10
-    start_m: int = 1
-    start_n: int = 1
-    goal_m: int = 5
-    goal_n: int = 6
+    start: tuple[int, int] = (1, 1)  # the cell (m, n), 1-based: row, column
+    goal: tuple[int, int] = (5, 6)
     slip: float = 0.0
     reward: int = REWARD_CODE
 
@@ -85,7 +83,7 @@ def sign(x: int) -> float:
 @kernel
 def distance(m: int, n: int, p: GridParams) -> int:
     """Manhattan distance to the goal: the optimal number of steps on the deterministic grid."""
-    return abs(m - p.goal_m) + abs(n - p.goal_n)
+    return abs(m - p.goal[0]) + abs(n - p.goal[1])
 
 
 @kernel
@@ -94,12 +92,12 @@ def agent_reward(m: int, n: int, m_new: int, n_new: int, action: int, p: GridPar
     if p.reward == REWARD_TEXT:
         return 1.0 if distance(m_new, n_new, p) < distance(m, n, p) else -1.0
     if action == NORTH:
-        return sign(m_new - p.goal_m)
+        return sign(m_new - p.goal[0])
     if action == EAST:
-        return sign(p.goal_n - n_new)
+        return sign(p.goal[1] - n_new)
     if action == SOUTH:
-        return sign(p.goal_m - m_new)
-    return sign(n_new - p.goal_n)
+        return sign(p.goal[0] - m_new)
+    return sign(n_new - p.goal[1])
 
 
 @kernel
@@ -114,14 +112,14 @@ def step(
         taken = min(int(rng.random() * 4.0), 3)
     m_new, n_new = move(m, n, taken, p.size)
     r = agent_reward(m, n, m_new, n_new, action, p)
-    return m_new, n_new, r, m_new == p.goal_m and n_new == p.goal_n
+    return m_new, n_new, r, m_new == p.goal[0] and n_new == p.goal[1]
 
 
 @kernel
 def random_start(p: GridParams, rng: np.random.Generator) -> tuple[int, int]:
     """A start cell drawn uniformly from the cells other than the goal (section 6.2.1.2.3)."""
     cells = p.size * p.size
-    goal = state_index(p.goal_m, p.goal_n, p.size)
+    goal = state_index(p.goal[0], p.goal[1], p.size)
     k = min(int(rng.random() * (cells - 1)), cells - 2)
     if k >= goal:
         k += 1
@@ -133,7 +131,7 @@ def trial_start(p: GridParams, random_starts: bool, rng: np.random.Generator) ->
     """A trial's start cell: :func:`random_start` if ``random_starts``, else ``p``'s start."""
     if random_starts:
         return random_start(p, rng)
-    return p.start_m, p.start_n
+    return p.start
 
 
 def expected_optimal_steps(p: GridParams) -> np.ndarray:
@@ -145,7 +143,7 @@ def expected_optimal_steps(p: GridParams) -> np.ndarray:
         new = np.zeros_like(t)
         for m in range(1, size + 1):
             for n in range(1, size + 1):
-                if m == p.goal_m and n == p.goal_n:
+                if m == p.goal[0] and n == p.goal[1]:
                     continue
                 after = [t[tuple(np.subtract(move(m, n, a, size), 1))] for a in range(4)]
                 mean = sum(after) / 4.0
@@ -169,11 +167,11 @@ class GridWorld:
         p = self.params
         if p.size < 2 or not 0.0 <= p.slip <= 1.0 or p.reward not in REWARDS.values():
             raise ValueError(f"invalid grid parameters {p}")
-        for m, n in ((p.start_m, p.start_n), (p.goal_m, p.goal_n)):
+        for m, n in (p.start, p.goal):
             if not (1 <= m <= p.size and 1 <= n <= p.size):
                 raise ValueError(f"cell ({m}, {n}) is off the {p.size}x{p.size} grid")
         self.rng = np.random.Generator(np.random.PCG64(seed))
-        self.m, self.n = p.start_m, p.start_n
+        self.m, self.n = p.start
 
     @property
     def cell(self) -> tuple[int, int]:
@@ -185,7 +183,7 @@ class GridWorld:
         if random:
             self.m, self.n = random_start(self.params, self.rng)
         else:
-            self.m, self.n = self.params.start_m, self.params.start_n
+            self.m, self.n = self.params.start
         return self.cell
 
     def step(self, action: int) -> tuple[tuple[int, int], float, bool]:
