@@ -44,10 +44,9 @@ from numpy.typing import NDArray
 
 from benchmarks import dc_motor_loop as task
 from benchmarks.common import Progress, announce, parser, pyplot, save_figure, write_results
-from gpfrl_core import GPFRL
-from gpfrl_core.config import LearnerConfig
+from gpfrl_core import GPFRL, performance
 from gpfrl_core.jit import JIT_ENABLED
-from gpfrl_core.tasks import DCMotorTaskConfig, TaskFile, load_task_file, task_file_path
+from gpfrl_core.tasks import DCMotorTaskConfig, TaskFile, load_task_file, shipped_task_file
 from gpfrl_sim.plants import dc_motor
 
 NAME = "dc_motor"
@@ -73,70 +72,58 @@ TABLE_6_14 = np.array(
 ERROR_LABELS = ("VLN", "LN", "SN", "SP", "LP", "VLP")
 RATE_LABELS = ("LN", "SN", "C", "SP", "LP")
 
-#: name -> (description, learner overrides, overrides of the task's settings
-#: (``DCMotorTaskConfig``) and of the benchmark's own (``BenchParams``), prior weight on the
-#: error's sign).
-VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, Any], float]] = {
-    "appendix_c": ("appendix C as printed, no noise", {}, {}, 0.0),
+#: w = +-0.5 by the sign of each rule's error (push towards the reference): the declared
+#: prior table of ``learners/dc_motor_improved.yaml``, as ``actor.prior`` entries.
+PRIOR_SIGN = tuple({"input": "error", "mf": m, "agent": "positive_voltage",
+                    "weight": 0.5 if m >= 3 else -0.5} for m in range(6))  # fmt: skip
+
+#: name -> (description, task file (``tasks/<name>.yaml``: its learner and settings), learner
+#: overrides, overrides of the task's settings (``DCMotorTaskConfig``) and of the benchmark's
+#: own (``BenchParams``)).
+VARIANTS: dict[str, tuple[str, str, dict[str, Any], dict[str, Any]]] = {
+    "appendix_c": ("appendix C as printed, no noise", "dc_motor_printed", {}, {}),
     "appendix_c_noise": (
         "appendix C with its uniform random term on P, range 20 % (U(-0.1, 0.1))",
+        "dc_motor_printed",
         {},
         {"noise_range": 20.0},
-        0.0,
     ),
     "prior_sign": (
         "appendix C from a declared prior table: w = +-0.5 by the sign of the rule's error "
         "(push towards the reference), no noise",
+        "dc_motor_printed",
+        {"actor": {"prior": list(PRIOR_SIGN)}},
         {},
-        {},
-        0.5,
     ),
     "prior_strict": (
+        "the learning node's default (tasks/dc_motor.yaml, learners/dc_motor_improved.yaml): "
         "the prior table, refined by a sign-credited bounded actor (eta = sign of the voltage, "
         "rule trace 0.99 on the rules the actions were chosen in, fuzzy basis functions, "
         "alpha 0.1, |w| <= 5, no critic) under a 2x stricter ITAE (ITAE_max = IAE_max / 20), "
         "no noise",
-        {
-            "firing": {"normalise": True},
-            "actor": {
-                "alpha": 0.1,
-                "trace": "none",
-                "clamp": [-5.0, 5.0],
-                "action_credit": "noise",
-            },
-            "critic": {"beta": 0.0},
-            "credit": {"rule_trace": 0.99, "state": "previous"},
-        },
-        {"credit_sign": True, "itae_div": 20.0},
-        0.5,
+        "dc_motor",
+        {},
+        {},
     ),
 }
 
 
-def task_file() -> TaskFile:
-    """The learning node's DC-motor task file (``tasks/dc_motor.yaml``)."""
-    return load_task_file(task_file_path("dc_motor"))
-
-
-def learner_config(overrides: dict[str, Any], seed: int) -> LearnerConfig:
-    """The task file's learner (``learners/dc_motor_appendix_c.yaml``) with a variant's
-    overrides and a seed."""
-    return task_file().learner.replace(**overrides, seed=seed)
+def task_file(name: str = "dc_motor") -> TaskFile:
+    """A shipped DC-motor task file (``tasks/dc_motor.yaml``: the learning node's)."""
+    return load_task_file(shipped_task_file(name))
 
 
 def make_learner(
-    variant: str, seed: int
+    variant: str, seed: int, source: TaskFile | None = None
 ) -> tuple[GPFRL, DCMotorTaskConfig, task.BenchParams]:  # fmt: skip
-    """A fresh learner, task settings and benchmark settings for ``variant`` (prior weights
-    set when it declares any)."""
-    _, overrides, task_overrides, prior = VARIANTS[variant]
-    learner = GPFRL(learner_config(overrides, seed))
-    if prior:
-        sign = np.sign([-85.0, -52.0, -16.5, 16.5, 52.0, 85.0])
-        learner.state.w[:, 0] = np.repeat(prior * sign, len(RATE_LABELS))
+    """A fresh learner, task settings and benchmark settings for ``variant`` (its task file,
+    or ``source`` instead, with its overrides and ``seed``)."""
+    _, name, overrides, task_overrides = VARIANTS[variant]
+    tf = source or task_file(name)
+    learner = GPFRL(tf.learner.replace(**overrides, seed=seed))
     bench_keys = set(task.BenchParams._fields)
     settings = dataclasses.replace(
-        task_file().settings, **{k: v for k, v in task_overrides.items() if k not in bench_keys}
+        tf.settings, **{k: v for k, v in task_overrides.items() if k not in bench_keys}
     )
     settings.check("settings", learner.n_inputs)
     bench = task.BenchParams()._replace(
@@ -160,9 +147,15 @@ def run_test(
     max_trials: int,
     plant: dc_motor.DCMotorParams,
     log_rows: int = 0,
+    source: TaskFile | None = None,
+    schedule: performance.Schedule | None = None,
 ) -> dict[str, Any]:
-    """One test: follow ``refs`` (deg, 1.5 s each) learning; the outcome and learned table."""
-    learner, settings, bench = make_learner(variant, seed)
+    """One test: follow ``refs`` (deg, one level per segment) learning; the outcome, its
+    figures (``performance.step_figures``) and the learned table. ``source`` replaces the
+    variant's task file and ``schedule`` the benchmark's segment and settle times."""
+    learner, settings, bench = make_learner(variant, seed, source)
+    if schedule is not None:
+        bench = bench._replace(segment=schedule.segment, settle=schedule.settle)
     records = np.zeros((refs.shape[0], len(task.SEG_COLUMNS)))
     trials_at = np.zeros(refs.shape[0], dtype=np.int64)
     log = np.zeros((max(log_rows, 1), 4))
@@ -184,24 +177,31 @@ def run_test(
     rows = int(np.count_nonzero(log[:, 0])) + 1 if log_rows else 0
     rho = learner.rule_probabilities()[:, 0].reshape(len(ERROR_LABELS), len(RATE_LABELS)).T
     return {"trials": int(used), "trials_at": trials_at, "records": records, "rho": rho,
+            "figures": performance.step_figures(records, trials_at, used),
             "log": log[:rows], "finite": bool(np.all(np.isfinite(learner.state.w)))}  # fmt: skip
 
 
+def step_refs(inversions: int, level: float = 90.0) -> NDArray[np.float64]:
+    """The step test's levels (deg): ``level``, then inverted ``inversions`` times."""
+    return level * np.where(np.arange(inversions + 1) % 2 == 0, 1.0, -1.0)
+
+
 def summarise_step(tests: list[dict[str, Any]]) -> dict[str, Any]:
-    """Trials to learn, inversion failures, steady-state error and overshoot over tests."""
-    learned = [int(t["trials_at"][0]) for t in tests]
-    ok = [t for t in tests if t["trials_at"][-1] > 0]
-    sse = [float(np.nanmean(t["records"][1:, task.SEG_SSE])) for t in ok]
-    ovs = [float(np.max(t["records"][1:, task.SEG_OVERSHOOT])) for t in ok]
-    first_ovs = [float(t["records"][0, task.SEG_OVERSHOOT]) for t in tests if t["trials_at"][0] > 0]
+    """Trials to learn, inversion failures, steady-state error and overshoot over tests (each
+    test's figures are ``performance.step_figures``, what ``make demo`` reports for one run)."""
+    figures = [t["figures"] for t in tests]
+    learned = [f["trials_to_learn"] or -1 for f in figures]
+    ok = [f for f in figures if f["completed"] and f["steady_state_error_deg"] is not None]
+    sse = [f["steady_state_error_deg"] for f in ok]
+    ovs = [f["overshoot_deg"] for f in ok]
+    first_ovs = [f["overshoot_first_step_deg"] for f in figures if f["trials_to_learn"]]
     return {
         "trials_to_learn": learned,
         "learned_tests": sum(1 for n in learned if n > 0),
-        "trials_to_learn_mean": float(np.mean([n for n in learned if n > 0])) if ok or any(
-            n > 0 for n in learned) else None,
-        "inversion_failures": [int(t["trials_at"][-1] - t["trials_at"][0]) if t["trials_at"][-1]
-                               > 0 else None for t in tests],
-        "completed_tests": len(ok),
+        "trials_to_learn_mean": float(np.mean([n for n in learned if n > 0]))
+        if any(n > 0 for n in learned) else None,
+        "inversion_failures": [f["inversion_failures"] for f in figures],
+        "completed_tests": sum(1 for f in figures if f["completed"]),
         "steady_state_error_deg_mean": float(np.mean(sse)) if sse else None,
         "steady_state_error_deg_max": float(np.max(sse)) if sse else None,
         "overshoot_deg_mean": float(np.mean(ovs)) if ovs else None,
@@ -306,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     announce(NAME, params)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    step_refs = 90.0 * np.where(np.arange(args.inversions + 1) % 2 == 0, 1.0, -1.0)
+    levels = step_refs(args.inversions)
     summaries: dict[str, dict[str, Any]] = {}
     tables: dict[str, NDArray[np.float64]] = {"Table 6.14 (dissertation)": TABLE_6_14}
     progress = Progress("tests", len(args.variants) * args.tests)
@@ -315,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
         step_tests, random_tests = [], []
         for i in range(args.tests):
             seed = args.seed + i
-            step_tests.append(run_test(variant, seed, step_refs, args.max_trials, plant,
+            step_tests.append(run_test(variant, seed, levels, args.max_trials, plant,
                                        log_rows=200_000 if i == 0 else 0))  # fmt: skip
             refs = random_refs(np.random.default_rng(seed), args.random_levels)
             random_tests.append(run_test(variant, seed, refs, args.max_trials, plant))

@@ -6,9 +6,11 @@ choreography of ``gpfrl_core.runner.Runner`` for a plant that is reset after a f
 Each controller sample is one plant state per control period (1e-4 s = 10 Euler steps of
 1e-5 s), observed with the reference at the state's time, as ``dc_motor_sim`` publishes them
 in lock-step: the state that ends a segment is the first one seen with the next reference.
-What the benchmark adds (:class:`BenchParams`): the schedule of reference segments, the
-retries (a failed segment is tried again from rest at 0, in a new trial) and two variants of
-the action (appendix C's uniform term on P, the sign credit) that are not core options.
+The schedule of reference segments, the retries (a failed segment is tried again from rest at
+0, in a new trial) and the figures are ``gpfrl_core.performance``'s (``schedule_sample``), the
+protocol ``dc_motor_sim`` runs with the learning node (a failure: ``dc_motor/reset``). What the
+benchmark adds (:class:`BenchParams`): appendix C's uniform term on P, which is not a core
+option (the faithful ``appendix_c_noise``).
 """
 
 from __future__ import annotations
@@ -23,18 +25,18 @@ from gpfrl_core.jit import kernel
 from gpfrl_core.learner import Params, State, act_kernel, observe_kernel, reset_kernel
 from gpfrl_sim.plants import dc_motor
 
-#: Columns of a segment record (one row per reference segment; angles in degrees).
-SEG_REF, SEG_DELTA, SEG_FAILED, SEG_TIME, SEG_SSE, SEG_OVERSHOOT, SEG_IAE, SEG_ITAE = range(8)
-SEG_COLUMNS = ("ref", "delta", "failed", "time", "sse", "overshoot", "iae", "itae")
+#: Columns of a segment record (``gpfrl_core.performance``: the schedule's figures).
+SEG_COLUMNS = performance.SEG_COLUMNS
+SEG_SSE, SEG_OVERSHOOT = performance.SEG_SSE, performance.SEG_OVERSHOOT
 
 
 class BenchParams(NamedTuple):
-    """The benchmark's protocol and action variants (the task's settings are the task file's)."""
+    """The benchmark's protocol (``performance.Schedule``'s) and its action variant (the
+    task's settings are the task file's, the learner's options its learner file's)."""
 
-    segment: float = 1.5  # s between reference changes, and t_lim of eq. 6.25
-    settle: float = 1.0  # s after a change after which the error counts as steady state
+    segment: float = performance.Schedule().segment  # s per level, and t_lim of eq. 6.25
+    settle: float = performance.Schedule().settle  # s into a level where steady state begins
     noise_range: float = 0.0  # appendix C random(range): U(-range/200, range/200) on P
-    credit_sign: bool = False  # variant: eta := sign of the voltage applied (action credit)
 
 
 @kernel
@@ -42,14 +44,13 @@ def choose(c: Params, s: State, rng: np.random.Generator, b: BenchParams) -> flo
     """Appendix C ``get_prob``/``get_action``: +high if P (+ the uniform term) > 0.5, else low.
 
     The core's bang-bang (P + eta > threshold) with no noise; the uniform term of appendix C's
-    ``random(range)`` is not a core option, so it is added here when ``noise_range`` > 0.
+    ``random(range)`` is not a core option, so it is added here when ``noise_range`` > 0 (the
+    faithful variant ``appendix_c_noise`` only: it is not combined with a sign credit).
     """
     act_kernel(c, s, rng)
     if b.noise_range > 0.0:
         z = b.noise_range * (rng.random() - 0.5) / 100.0
         s.u[0] = c.high if s.P[0] + z > c.threshold else c.low
-    if b.credit_sign:
-        s.eta[0] = 1.0 if s.u[0] > 0.0 else -1.0
     return s.u[0]
 
 
@@ -102,47 +103,35 @@ def run_schedule(
     log: NDArray[np.float64],
     log_every: int,
 ) -> int:
-    """Follow the reference levels ``refs`` (rad), one per ``b.segment`` seconds, learning.
+    """Follow the reference levels ``refs`` (rad), one per ``b.segment`` seconds, learning,
+    under the schedule of ``gpfrl_core.performance`` (``schedule_sample``: what
+    ``dc_motor_sim`` runs with ``gpfrl_node`` in lock-step).
 
-    ``every`` plant steps make one control period. Every trial starts at rest at 0. A segment
-    is *passed* when it ends without failure; on a failure the trial ends, the plant is reset
-    and the same segment is tried again from 0, in a new trial, until it passes or
-    ``max_trials`` trials have been used in all. ``records[i]`` is the last attempt at
-    segment i; ``trials_at[i]`` the number of trials used when segment i passed (-1 if never).
-    Every ``log_every`` samples a row [time, ref, theta, volt] (deg, V) goes into ``log``
-    while it has room. Returns the trials used.
+    ``every`` plant steps make one control period. Every trial starts at rest at 0; on a
+    failure the plant is reset and the same segment is tried again, in a new trial, until it
+    passes or ``max_trials`` trials have been used in all. ``records`` and ``trials_at`` are
+    ``schedule_sample``'s. Every ``log_every`` samples a row [time, ref, theta, volt] (deg, V)
+    goes into ``log`` while it has room. Returns the trials used.
     """
-    n_refs = refs.shape[0]
-    for i in range(n_refs):
+    for i in range(refs.shape[0]):
         trials_at[i] = -1
     state = np.zeros(3)
     m = np.zeros(performance.N_SLOTS)
     performance.begin_trial(m)
+    g = performance.new_schedule()
     x = np.zeros(2)
     r = np.zeros(1)
     n_samples = int(b.segment / t.period + 0.5)
-    trials = 1
     new_trial = True
     clock = 0.0
     row = 0
-    i = 0
     k = 0
-    level = 0.0
-    delta = refs[0] * performance.DEG
-    sse_sum = 0.0
-    sse_n = 0
-    overshoot = 0.0
     while True:
         if not new_trial:
             clock += t.period
+        i = int(g[performance.SEGMENT])
         fail = sample(c, s, rng, t, b, m, x, r, refs[i], state[0], state[1], new_trial)
         new_trial = False
-        e = x[0]
-        sign = 1.0 if delta >= 0.0 else -1.0
-        overshoot = max(overshoot, -sign * e)
-        if m[performance.TIME] >= b.settle:
-            sse_sum += abs(e)
-            sse_n += 1
         if log_every > 0 and k % log_every == 0 and row < log.shape[0]:
             log[row, 0] = clock
             log[row, 1] = refs[i] * performance.DEG
@@ -150,32 +139,13 @@ def run_schedule(
             log[row, 3] = performance.voltage(s.u[0], t)
             row += 1
         k += 1
-        if fail or k == n_samples:
-            rec = records[i]
-            rec[SEG_REF] = refs[i] * performance.DEG
-            rec[SEG_DELTA] = delta
-            rec[SEG_FAILED] = 1.0 if fail else 0.0
-            rec[SEG_TIME] = m[performance.TIME]
-            rec[SEG_SSE] = sse_sum / sse_n if sse_n > 0 else np.nan
-            rec[SEG_OVERSHOOT] = overshoot
-            rec[SEG_IAE] = m[performance.IAE]
-            rec[SEG_ITAE] = m[performance.ITAE]
-            k = 0
-            sse_sum = 0.0
-            sse_n = 0
-            overshoot = 0.0
-            if fail:
-                if trials >= max_trials:
-                    return trials
-                trials += 1
-                state[:] = 0.0
-                new_trial = True
-                delta = refs[i] * performance.DEG
-                continue
-            trials_at[i] = trials
-            level = refs[i] * performance.DEG
-            i += 1
-            if i == n_refs:
-                return trials
-            delta = refs[i] * performance.DEG - level
+        status = performance.schedule_sample(g, m, x[0], fail, refs[i] * performance.DEG,
+                                             n_samples, b.settle, max_trials, records,
+                                             trials_at)  # fmt: skip
+        if status == performance.DONE:
+            return int(g[performance.TRIALS])
+        if status == performance.FAILED:
+            state[:] = 0.0
+            new_trial = True
+            continue
         dc_motor.run(state, performance.voltage(s.u[0], t), every, p)

@@ -22,7 +22,9 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     refs = np.array([90.0, -90.0, 90.0])
     plant = DCMotorParams()
     # a stricter ITAE and short segments: failures, retries and reference changes in 0.3 s
-    bench.VARIANTS["_short"] = ("test", {}, {"itae_div": 40.0, "segment": 0.1}, 0.5)
+    bench.VARIANTS["_short"] = ("test", "dc_motor_printed",
+                                {"actor": {"prior": list(bench.PRIOR_SIGN)}},
+                                {"itae_div": 40.0, "segment": 0.1})  # fmt: skip
     try:
         compiled, settings, b = bench.make_learner("_short", 3)
         records = np.zeros((3, len(task.SEG_COLUMNS)))
@@ -69,9 +71,9 @@ def test_learning_refines_the_prior_table_and_breaks_without_learning() -> None:
     assert 1 < learned["trials_at"][0] <= 12  # the prior fails the stricter ITAE, then learns
     assert learned["trials_at"][-1] > 0  # and follows the inversions
     assert np.nanmax(learned["records"][1:, 4]) < 0.1  # steady-state error (deg)
-    name, overrides, task_overrides, prior = bench.VARIANTS["prior_strict"]
-    frozen = {**overrides, "actor": {**overrides["actor"], "alpha": 0.0}}
-    bench.VARIANTS["_frozen"] = (name, frozen, task_overrides, prior)
+    name, source, overrides, task_overrides = bench.VARIANTS["prior_strict"]
+    frozen = {**overrides, "actor": {"alpha": 0.0}}
+    bench.VARIANTS["_frozen"] = (name, source, frozen, task_overrides)
     try:
         stuck = bench.run_test("_frozen", 0, refs, 15, plant)
     finally:

@@ -48,7 +48,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -261,48 +261,66 @@ def plant_summary(w: PlantWatch, balance: int) -> dict[str, Any]:
     }
 
 
-def motor_figures(recording: Path, levels: int) -> dict[str, Any]:
-    """Steady-state error and overshoot of the recorded angle (``dc_motor/state``) against the
-    recorded reference (``dc_motor/reference``, published just before each state), over the
-    last ``levels`` complete levels that follow an inversion of the reference."""
+def motor_figures(recording: Path, task_file: str, schedule: Any,
+                  inversions: int) -> dict[str, Any]:  # fmt: skip
+    """The DC-motor benchmark's figures of the recorded run (``performance.step_figures``, as
+    ``benchmarks/dc_motor.py`` computes them for one test): the recorded states
+    (``dc_motor/state``), each with its reference (``dc_motor/reference``, published just
+    before it), replayed through the task's equations (``task_file``'s settings; empty: the
+    shipped one) and ``schedule`` (``performance.Schedule``) over 1 + ``inversions`` levels.
+    A trial that does not start at rest (the plant not reset after a failure) is an error."""
+    import numpy as np
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
 
     from gpfrl_bringup.mcap_io import read_messages, recording_files
+    from gpfrl_core import performance
+    from gpfrl_core.tasks import load_task_file, task_file_path
 
-    samples: list[tuple[float, float, float]] = []  # t, angle, reference (deg)
-    ref: float | None = None
+    messages = []  # (publish time, 0 reference / 1 state, message): the plant's order
     for path in recording_files(recording):
         with path.open("rb") as f:
             for channel, _, message in read_messages(f):
                 if channel.topic == "/dc_motor/reference":
-                    ref = math.degrees(deserialize_message(message.data, Float64).data)
-                elif channel.topic == "/dc_motor/state" and ref is not None:
+                    ref = deserialize_message(message.data, Float64)
+                    messages.append((message.publish_time, 0, ref.data))
+                elif channel.topic == "/dc_motor/state":
                     s = deserialize_message(message.data, JointState)
-                    t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-                    samples.append((t, math.degrees(s.position[0]), ref))
-    # levels: runs of one reference; complete when another follows
-    runs = [list(g) for _, g in itertools.groupby(samples, key=lambda x: x[2])]
-    per_level = []
-    for before, level, _ in zip(runs, runs[1:], runs[2:], strict=False):
-        t0, end, target = level[0][0], level[-1][0], level[0][2]
-        rising = target > before[0][2]
-        late = [abs(a - r) for t, a, r in level if t >= end - 0.5]
-        past = [(a - r) if rising else (r - a) for _, a, r in level]
-        per_level.append({"start_s": round(t0, 4), "reference_deg": target,
-                          "steady_state_error_deg": sum(late) / len(late),
-                          "overshoot_deg": max(0.0, *past)})  # fmt: skip
-    last = per_level[-levels:]
-    return {
-        "levels_complete": len(per_level),
-        "levels_used": len(last),
-        "steady_state_error_deg": (sum(x["steady_state_error_deg"] for x in last) / len(last)
-                                   if last else None),
-        "overshoot_deg": max(x["overshoot_deg"] for x in last) if last else None,
-        "per_level": per_level,
-        "_samples": samples,
-    }  # fmt: skip
+                    stamp = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+                    state = (stamp, s.position[0], s.velocity[0])
+                    messages.append((message.publish_time, 1, state))
+    messages.sort(key=lambda m: (m[0], m[1]))
+    rows = []  # time, reference (rad), angle (rad), speed (rad/s)
+    ref: float | None = None
+    for _, kind, value in messages:
+        if kind == 0:
+            ref = value
+        elif ref is not None:
+            rows.append((value[0], ref, value[1], value[2]))
+    data = np.array(rows, dtype=np.float64).reshape(-1, 4)
+    settings = load_task_file(task_file or task_file_path("dc_motor")).settings
+    records = np.zeros((inversions + 1, len(performance.SEG_COLUMNS)))
+    trials_at = np.zeros(inversions + 1, dtype=np.int64)
+    starts = np.zeros(data.shape[0], dtype=np.bool_)
+    trials = performance.replay_schedule(
+        data[:, 1].copy(), data[:, 2].copy(), data[:, 3].copy(), settings.params(),
+        schedule.samples(settings.period), schedule.settle, records, trials_at, starts)  # fmt: skip
+    starts[0] = False  # (the first trial starts where the plant started)
+    if np.any(data[starts, 2:] != 0.0):
+        raise RuntimeError("dc_motor: a trial of the recording does not start at rest: the plant "
+                           "was not reset after a failure")  # fmt: skip
+    samples = [(t, math.degrees(a), math.degrees(r)) for t, r, a, _ in rows]
+    return {**performance.step_figures(records, trials_at, trials),
+            "segment_s": schedule.segment, "settle_s": schedule.settle,
+            "_samples": samples}  # fmt: skip
+
+
+def motor_nodes(nodes: tuple[NodeSpec, ...], task_file: str,
+                segment: float) -> tuple[NodeSpec, ...]:  # fmt: skip
+    """The DC-motor plant graph with the learner's task file and the plant's segment length."""
+    extra = {"gpfrl_node": {"task_file": task_file}, "dc_motor_sim": {"reference_period": segment}}
+    return tuple(replace(n, parameters={**n.parameters, **extra.get(n.name, {})}) for n in nodes)
 
 
 def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Path) -> None:
@@ -448,7 +466,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     k = p.add_argument_group("khepera")
     k.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     k.add_argument("--world", default="arena", help="world name or file (arena)")
-    k.add_argument("--task-file", default="", help="task file of the learner (the shipped one)")
+    k.add_argument("--task-file", default="",
+                   help="task file of the learner (khepera, dc_motor; the shipped one)")
     k.add_argument(
         "--rate",
         type=float,
@@ -469,20 +488,21 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         default=0,
         help="stop after this many learning steps (cartpole 100000; dc_motor 60000)",
     )
-    plant.add_argument(
-        "--levels",
-        type=int,
-        default=2,
-        help="dc_motor: reference levels the figures are taken over (2)",
-    )
+    motor = p.add_argument_group("dc_motor (the schedule of benchmarks/dc_motor.py)")
+    motor.add_argument("--inversions", type=int, default=10,
+                       help="stop when the first level and this many inversions are held (10)")
+    motor.add_argument("--segment", type=float, default=1.5, help="seconds per level (1.5)")
+    motor.add_argument("--settle", type=float, default=1.0,
+                       help="seconds into a level where the steady state begins (1.0)")
     args = p.parse_args(argv)  # fmt: skip
     if args.minutes <= 0 or args.rate <= 0 or min(args.balance, args.max_steps) < 0:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
-    if args.levels < 1:
-        p.error("--levels must be >= 1")
+    if args.inversions < 0 or not 0.0 <= args.settle < args.segment:
+        p.error("--inversions must be >= 0 and --settle in [0, --segment)")
     if args.task != "khepera":
-        args.balance = args.balance or {"cartpole": 10_000, "dc_motor": 15_000}[args.task]
-        args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 60_000}[args.task]
+        level = round(args.segment / 1e-4)  # dc_motor: one level's samples, 1e-4 s apart
+        args.balance = args.balance or {"cartpole": 10_000, "dc_motor": level}[args.task]
+        args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 1_000_000}[args.task]
     return args
 
 
@@ -507,6 +527,10 @@ def main(argv: list[str] | None = None) -> int:
                                        **record)  # fmt: skip
         params = {"task": args.task, "seed": args.seed, "balance_steps": args.balance,
                   "max_steps": args.max_steps, "out": str(out)}  # fmt: skip
+        if args.task == "dc_motor":
+            nodes = motor_nodes(nodes, args.task_file, args.segment)
+            params.update(task_file=args.task_file or "(shipped)", inversions=args.inversions,
+                          segment_s=args.segment, settle_s=args.settle)  # fmt: skip
     print("khepera_demo: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     logs, params_dir = out / "logs", out / "params"
@@ -549,6 +573,11 @@ def main(argv: list[str] | None = None) -> int:
             monitor.watch(lambda: watch.sim_time >= goal,
                           lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
                           f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
+        elif args.task == "dc_motor":  # every level held: whole levels per trial, summed
+            monitor.watch(lambda: pw.step >= args.max_steps or sum(
+                n // args.balance for n in pw.trial_steps) > args.inversions,
+                          lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
+                          stop_event, procs)  # fmt: skip
         else:
             monitor.watch(lambda: pw.step >= args.max_steps or max(pw.trial_steps) >= args.balance,
                           lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
@@ -584,7 +613,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = {"task": args.task, **plant_summary(plant_watch, args.balance)}
     samples: list[Any] = []
     if args.task == "dc_motor" and not args.no_record:
-        figures = motor_figures(out / "recording", args.levels)
+        from gpfrl_core.performance import Schedule
+
+        figures = motor_figures(out / "recording", args.task_file,
+                                Schedule(args.segment, args.settle), args.inversions)  # fmt: skip
         samples = figures.pop("_samples")
         summary.update(figures)
     summary["parameters"] = params

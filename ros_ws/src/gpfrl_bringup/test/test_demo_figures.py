@@ -1,6 +1,7 @@
 """The figures of `make demo ARGS='--task cartpole|dc_motor'`: the trials from the learner's
-step and trial messages, and the motor's steady-state error and overshoot of the recorded angle
-against the recorded reference, on inputs whose answers are known."""
+step and trial messages, and the motor's figures (the benchmark's: trials to learn,
+steady-state error and overshoot) replayed from the recorded angle and reference, on inputs
+whose answers are known."""
 
 from __future__ import annotations
 
@@ -33,38 +34,59 @@ def _recording(path: Path, samples: list[tuple[float, float, float]]) -> None:
             ns = round(t * 1e9)
             data = serialize_message(Float64(data=math.radians(ref)))
             writer.add_message(channels["/dc_motor/reference"], 2 * i, data, ns)
-            state = JointState(name=["shaft"], position=[math.radians(angle)])
+            state = JointState(name=["shaft"], position=[math.radians(angle)], velocity=[0.0])
             state.header.stamp.sec, state.header.stamp.nanosec = divmod(ns, 10**9)
             writer.add_message(channels["/dc_motor/state"], 2 * i + 1, serialize_message(state), ns)
         writer.finish()
 
 
 def _level(t0: float, target: float, peak: float, settled: float) -> list[tuple[float, ...]]:
-    """One 1 s level: the angle at ``peak`` for its first 0.4 s, then at ``settled``."""
+    """One 1 s level of 100 samples: the angle at ``peak`` for its first 0.4 s, then at
+    ``settled``."""
     return [(t0 + k / 100, peak if k < 40 else settled, target) for k in range(100)]
 
 
 @pytest.mark.usefixtures("ros_workspace")
 def test_motor_figures_from_a_known_recording(tmp_path: Path) -> None:
     from gpfrl_bringup.khepera_demo import motor_figures
+    from gpfrl_core.performance import Schedule
 
     samples = (
-        _level(0.0, 90.0, 40.0, 60.0)  # from hanging: no inversion, not counted
+        _level(0.0, 90.0, 40.0, 60.0)  # from hanging: held (no failure), learned in trial 1
         + _level(1.0, -90.0, -95.0, -89.0)  # 5 deg past, then 1 deg short
         + _level(2.0, 90.0, 92.0, 90.5)  # 2 deg past, then 0.5 deg over
-        + _level(3.0, -90.0, 0.0, 0.0)[:20]  # still running: not complete
+        + _level(3.0, -90.0, 0.0, 0.0)[:20]  # after the schedule: not looked at
     )
     folder = tmp_path / "recording"
     folder.mkdir()
     _recording(folder / "rec_0000.mcap", samples)
-    both = motor_figures(folder, levels=2)
-    assert (both["levels_complete"], both["levels_used"]) == (2, 2)
-    assert both["steady_state_error_deg"] == pytest.approx((1.0 + 0.5) / 2)
-    assert both["overshoot_deg"] == pytest.approx(5.0)
-    last = motor_figures(folder, levels=1)
-    assert last["steady_state_error_deg"] == pytest.approx(0.5)
-    assert last["overshoot_deg"] == pytest.approx(2.0)
-    assert [x["reference_deg"] for x in last["per_level"]] == pytest.approx([-90.0, 90.0])
+    task = tmp_path / "lenient.yaml"  # 0.01 s samples, limits no run reaches
+    task.write_text("task: dc_motor\nlearner: dc_motor_improved\n"
+                    "settings: {period: 0.01, iae_base: 1000000000.0}\n")  # fmt: skip
+    figures = motor_figures(folder, str(task), Schedule(1.0, 0.5), inversions=2)
+    assert figures["trials_to_learn"] == 1 and figures["trials_used"] == 1
+    assert figures["completed"] and figures["inversion_failures"] == 0
+    assert figures["steady_state_error_deg"] == pytest.approx((1.0 + 0.5) / 2)
+    assert figures["overshoot_deg"] == pytest.approx(5.0)
+    assert figures["overshoot_first_step_deg"] == pytest.approx(0.0)
+    one = motor_figures(folder, str(task), Schedule(1.0, 0.5), inversions=1)
+    assert (one["steady_state_error_deg"], one["overshoot_deg"]) == pytest.approx((1.0, 5.0))
+
+
+@pytest.mark.usefixtures("ros_workspace")
+def test_motor_figures_refuse_a_trial_that_does_not_start_at_rest(tmp_path: Path) -> None:
+    """A failure (a strict limit) must be followed by the plant's start state at rest."""
+    from gpfrl_bringup.khepera_demo import motor_figures
+    from gpfrl_core.performance import Schedule
+
+    folder = tmp_path / "recording"
+    folder.mkdir()
+    _recording(folder / "rec_0000.mcap", _level(0.0, 90.0, 40.0, 60.0))  # never reset
+    task = tmp_path / "strict.yaml"
+    task.write_text("task: dc_motor\nlearner: dc_motor_improved\n"
+                    "settings: {period: 0.01, iae_base: 0.1}\n")  # fmt: skip
+    with pytest.raises(RuntimeError, match="does not start at rest"):
+        motor_figures(folder, str(task), Schedule(1.0, 0.5), inversions=1)
 
 
 def test_trials_follow_the_learners_order_not_the_arrival_order() -> None:

@@ -120,8 +120,10 @@ class ActorConfig:
     prior: tuple[PriorConfig, ...] = ()
     #: none: as printed; noise: the eligibility of each rule is multiplied by the exploration
     #: noise eta_k the agent took (the credit of Barto et al.'s ASE), so that the step favours
-    #: the deviation that was followed by a better outcome.
-    action_credit: str = field(default="none", metadata=choices("none", "noise"))
+    #: the deviation that was followed by a better outcome; sign: the same with eta_k := the
+    #: sign of the action applied (+1 for ``high``, -1 for ``low``: the credit of a
+    #: ``bang_bang`` agent that has no noise, the DC motor's voltage).
+    action_credit: str = field(default="none", metadata=choices("none", "noise", "sign"))
 
     def check(self, path: str) -> None:
         if self.alpha < 0.0:
@@ -286,6 +288,10 @@ class LearnerConfig:
         self.credit.check("credit")
         self.exploration.check("exploration")
         self.selection.check("selection", len(self.agents))
+        if self.actor.action_credit == "sign" and self.selection.kind not in ("bang_bang",
+                                                                               "signed"):
+            raise ConfigError("actor.action_credit: sign needs a one-output selection "
+                              f"(bang_bang or signed), not {self.selection.kind!r}")
         for n, prior in enumerate(self.actor.prior):
             where = f"actor.prior[{n}]"
             inp = next((i for i in self.inputs if i.name == prior.input), None)

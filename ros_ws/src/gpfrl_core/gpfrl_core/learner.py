@@ -59,6 +59,7 @@ class Params(NamedTuple):
     w_hi: float
     rho_guard: float
     noise_credit: bool
+    sign_credit: bool
     beta: float
     gamma: float
     critic_sign: float
@@ -206,6 +207,9 @@ def act_kernel(c: Params, s: State, rng: np.random.Generator) -> int:
         c.selection, s.P, s.eta, c.behaviours, c.gain, c.limit, c.epsilon,
         c.threshold, c.low, c.high, uniform, s.u,
     )  # fmt: skip
+    if c.sign_credit:  # eta := the sign of the action applied (actor.action_credit: sign)
+        for k in range(s.eta.shape[0]):
+            s.eta[k] = 1.0 if s.u[0] > 0.0 else -1.0
     s.counters[2] = chosen
     return chosen
 
@@ -254,7 +258,8 @@ def make_params(cfg: LearnerConfig) -> Params:
         w_lo=w_lo,
         w_hi=w_hi,
         rho_guard=cfg.actor.rho_guard,
-        noise_credit=cfg.actor.action_credit == "noise",
+        noise_credit=cfg.actor.action_credit in ("noise", "sign"),
+        sign_credit=cfg.actor.action_credit == "sign",
         beta=cfg.critic.beta,
         gamma=cfg.critic.gamma,
         critic_sign=critic.PRINTED if cfg.critic.direction == "printed" else critic.TD,

@@ -15,9 +15,9 @@ conversion of messages to observations and of commands to messages):
   ``cartpole/force`` (std_msgs/Float64, N) out;
 * ``dc_motor``: ``dc_motor/state`` (sensor_msgs/JointState, joint ``shaft``: angle and speed,
   stamped with the plant's time) and ``dc_motor/reference`` (std_msgs/Float64, rad) in (both
-  reliable, transient-local), ``dc_motor/voltage`` (std_msgs/Float64, V) out; one voltage per
-  state, also for the state that fails a trial (the plant does not reset: the next trial
-  starts there).
+  reliable, transient-local), ``dc_motor/voltage`` (std_msgs/Float64, V) out, one voltage per
+  state; for the state that fails a trial ``dc_motor/reset`` (std_msgs/Empty) instead: the
+  plant restarts the reference segment from rest and the next trial starts with its state.
 
 It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
 reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
@@ -40,7 +40,14 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
+from std_msgs.msg import (
+    Empty,
+    Float32MultiArray,
+    Float64,
+    Float64MultiArray,
+    MultiArrayDimension,
+    UInt64,
+)
 
 from gpfrl_core.config import ConfigError
 from gpfrl_core.learner import GPFRL, PolicyFileError
@@ -96,6 +103,10 @@ class Adapter:
     def send(self, command: np.ndarray) -> None:
         raise NotImplementedError
 
+    def end_trial(self) -> None:
+        """After a failure (``plant_resets``): what the plant needs to start the next trial
+        (nothing for a plant that resets itself)."""
+
 
 class KheperaAdapter(Adapter):
     """``ir/proximity`` (Float32MultiArray) and ``wheel_speed`` (Float64MultiArray [left,
@@ -150,13 +161,18 @@ class CartPoleAdapter(Adapter):
 
 class DCMotorAdapter(Adapter):
     """``dc_motor/reference`` (Float64, rad) and ``dc_motor/state`` (JointState: ``shaft``;
-    the stamp is the plant's time) in, the plant's QoS; ``dc_motor/voltage`` (Float64, V) out.
-    Each state is observed with the last reference (a state that comes before any reference
-    waits for it)."""
+    the stamp is the plant's time) in, the plant's QoS; ``dc_motor/voltage`` (Float64, V) out,
+    and after a failure, instead of a voltage, ``dc_motor/reset`` (Empty): the plant restarts
+    the reference segment from rest and publishes the next trial's start state (the protocol
+    of the benchmark, docs/gpfrl.md "DC motor"). Each state is observed with the last
+    reference (a state that comes before any reference waits for it)."""
+
+    plant_resets = True
 
     def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
         super().__init__(node, deliver)
         self.pub = node.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
+        self.reset_pub = node.create_publisher(Empty, "dc_motor/reset", RELIABLE)
         self.reference: float | None = None
         self.pending: JointState | None = None
         node.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
@@ -186,6 +202,9 @@ class DCMotorAdapter(Adapter):
 
     def send(self, command: np.ndarray) -> None:
         self.pub.publish(Float64(data=float(command[0])))
+
+    def end_trial(self) -> None:
+        self.reset_pub.publish(Empty())
 
 
 #: The adapter of each task.
@@ -298,6 +317,8 @@ class GpfrlNode(Node):
             )
         if step.command is not None:
             self.adapter.send(step.command)
+        elif step.new_trial:
+            self.adapter.end_trial()
 
     # --- output ----------------------------------------------------------------------------------
     def publish_table(self) -> None:

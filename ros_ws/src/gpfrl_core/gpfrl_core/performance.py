@@ -129,3 +129,159 @@ def track(
 def voltage(u: float, p: TrackingParams) -> float:
     """The learner's output as a voltage, limited to +-voltage_max."""
     return min(max(u, -p.voltage_max), p.voltage_max)
+
+
+# --- the schedule and its figures (section 6.3.2.5) ------------------------------------------
+#
+# The protocol the benchmark and the graph share: the reference holds one level per segment of
+# ``segment`` seconds (one sample more is the next segment's first); a failure ends the trial,
+# the plant is reset to rest at 0 and the same segment is tried again from its start, in a new
+# trial. The step is *learned* in the first trial that holds the first level for a whole
+# segment; then each later segment is an inversion, whose steady-state error is the mean |e|
+# over its samples at or after ``settle`` s and whose overshoot is the largest excursion past
+# its level.
+
+#: Columns of a segment record (one row per reference segment, its last attempt; degrees).
+SEG_REF, SEG_DELTA, SEG_FAILED, SEG_TIME, SEG_SSE, SEG_OVERSHOOT, SEG_IAE, SEG_ITAE = range(8)
+SEG_COLUMNS = ("ref", "delta", "failed", "time", "sse", "overshoot", "iae", "itae")
+#: Slots of a schedule memory (:func:`new_schedule`): the segment, the trials begun, the
+#: samples seen in the segment, the reference change it began with and the level it began from
+#: (deg), the steady-state sum and count, the overshoot.
+SEGMENT, TRIALS, SAMPLE, DELTA, LEVEL, SSE_SUM, SSE_N, OVERSHOOT = range(8)
+N_SCHEDULE_SLOTS = 8
+#: What a sample did to the schedule (:func:`schedule_sample`).
+GOING, FAILED, PASSED, DONE = range(4)
+
+
+class Schedule(NamedTuple):
+    """The reference schedule of the benchmark and of ``dc_motor_sim`` (its
+    ``reference_period``) and the figures' window."""
+
+    segment: float = 1.5  # s per reference level (and t_lim of eq. 6.25)
+    settle: float = 1.0  # s into a segment after which the error is steady state
+
+    def samples(self, period: float) -> int:
+        """Controller samples per segment."""
+        return int(self.segment / period + 0.5)
+
+
+@kernel
+def new_schedule() -> NDArray[np.float64]:
+    """A schedule memory at its first segment, in its first trial, from rest at 0."""
+    g = np.zeros(N_SCHEDULE_SLOTS)
+    g[TRIALS] = 1.0
+    return g
+
+
+@kernel
+def schedule_sample(
+    g: NDArray[np.float64],
+    m: NDArray[np.float64],
+    e: float,
+    failed: bool,
+    ref_deg: float,
+    n_samples: int,
+    settle: float,
+    max_trials: int,
+    records: NDArray[np.float64],
+    trials_at: NDArray[np.int64],
+) -> int:
+    """The schedule's bookkeeping for one sample (error ``e`` deg, the tracking memory ``m``
+    after it, its failure, its reference): GOING, FAILED (the trial ended: reset the plant, the
+    next sample starts a trial at the same segment), PASSED (the segment held; the next sample
+    is the next segment's first) or DONE (the last segment passed, or a failure with
+    ``max_trials`` trials used). ``records[i]`` is the last attempt at segment i,
+    ``trials_at[i]`` the trials used when it passed (-1 until then)."""
+    if g[SAMPLE] == 0.0:
+        g[DELTA] = ref_deg - g[LEVEL]
+    sign = 1.0 if g[DELTA] >= 0.0 else -1.0
+    g[OVERSHOOT] = max(g[OVERSHOOT], -sign * e)
+    if m[TIME] >= settle:
+        g[SSE_SUM] += abs(e)
+        g[SSE_N] += 1.0
+    g[SAMPLE] += 1.0
+    if not failed and g[SAMPLE] < n_samples:
+        return GOING
+    i = int(g[SEGMENT])
+    rec = records[i]
+    rec[SEG_REF] = ref_deg
+    rec[SEG_DELTA] = g[DELTA]
+    rec[SEG_FAILED] = 1.0 if failed else 0.0
+    rec[SEG_TIME] = m[TIME]
+    rec[SEG_SSE] = g[SSE_SUM] / g[SSE_N] if g[SSE_N] > 0.0 else np.nan
+    rec[SEG_OVERSHOOT] = g[OVERSHOOT]
+    rec[SEG_IAE] = m[IAE]
+    rec[SEG_ITAE] = m[ITAE]
+    g[SAMPLE] = 0.0
+    g[SSE_SUM] = 0.0
+    g[SSE_N] = 0.0
+    g[OVERSHOOT] = 0.0
+    if failed:
+        if g[TRIALS] >= max_trials:
+            return DONE
+        g[TRIALS] += 1.0
+        g[LEVEL] = 0.0  # the plant is reset to rest at 0
+        return FAILED
+    trials_at[i] = int(g[TRIALS])
+    g[LEVEL] = ref_deg
+    g[SEGMENT] = i + 1
+    return DONE if i + 1 == records.shape[0] else PASSED
+
+
+@kernel
+def replay_schedule(
+    reference: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    p: TrackingParams,
+    n_samples: int,
+    settle: float,
+    records: NDArray[np.float64],
+    trials_at: NDArray[np.int64],
+    starts: NDArray[np.bool_],
+) -> int:
+    """The schedule's figures of recorded samples (the reference, angle (rad) and speed
+    (rad/s) of each state, one control period apart within a trial), through the task's own
+    equations (:func:`track`) and :func:`schedule_sample`, as the learner saw them. Marks in
+    ``starts`` the samples that began a trial; returns the trials used (the samples after
+    the schedule's end are not looked at)."""
+    for i in range(trials_at.shape[0]):
+        trials_at[i] = -1
+    m = np.zeros(N_SLOTS)
+    begin_trial(m)
+    g = new_schedule()
+    x = np.zeros(2)
+    new_trial = True
+    for k in range(reference.shape[0]):
+        starts[k] = new_trial
+        fail = track(m, reference[k], theta[k], omega[k], 0 if new_trial else 1, p, x)
+        fail = fail and not new_trial  # a trial's first sample resets the learner: no failure
+        new_trial = False
+        status = schedule_sample(g, m, x[0], fail, reference[k] * DEG, n_samples, settle,
+                                 1 << 62, records, trials_at)  # fmt: skip
+        if status == FAILED:
+            begin_trial(m)
+            new_trial = True
+        elif status == DONE:
+            break
+    return int(g[TRIALS])
+
+
+def step_figures(records: NDArray[np.float64], trials_at: NDArray[np.int64],
+                 trials: int) -> dict[str, object]:  # fmt: skip
+    """The figures of one run of the schedule (section 6.3.2.5): the trials to learn the first
+    level (None: not learned), the failures during the inversions, and over the inversions
+    (all held) the mean steady-state error and the largest overshoot (deg)."""
+    learned = int(trials_at[0]) if trials_at[0] > 0 else None
+    complete = bool(trials_at[-1] > 0)
+    inverted = complete and records.shape[0] > 1
+    return {
+        "trials_used": int(trials),
+        "trials_to_learn": learned,
+        "inversions": int(records.shape[0] - 1),
+        "inversion_failures": int(trials_at[-1] - trials_at[0]) if complete else None,
+        "completed": complete,
+        "steady_state_error_deg": float(np.nanmean(records[1:, SEG_SSE])) if inverted else None,
+        "overshoot_deg": float(np.max(records[1:, SEG_OVERSHOOT])) if inverted else None,
+        "overshoot_first_step_deg": float(records[0, SEG_OVERSHOOT]) if learned else None,
+    }

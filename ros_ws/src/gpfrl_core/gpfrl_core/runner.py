@@ -6,8 +6,8 @@ the trial failed and what the reward is, and turns the learner's output into a c
 :class:`Runner` is the trial choreography every task shares: the first observation of a trial
 resets the learner, every later one is a learning step (r, and a terminal step on a failure),
 and after a failure the next trial starts either with the plant's next observation (a plant
-that resets itself, as ``cartpole_sim`` does; the failing state gets no command) or at once
-from the failing state (a plant that does not, as ``dc_motor_sim``).
+that is reset: ``cartpole_sim`` resets itself, ``dc_motor_sim`` on the learner's request; the
+failing state gets no command) or at once from the failing state (``plant_resets`` False).
 """
 
 from __future__ import annotations

@@ -151,43 +151,47 @@ def test_cartpole_task_ends_a_trial_on_failure(
     assert all(abs(f.data) <= 10.0 for f in forces)  # N, never NaN (the printed learner's fate)
 
 
-def test_dc_motor_task_answers_each_state_and_restarts_a_failed_trial_in_place(
+def test_dc_motor_task_answers_each_state_and_asks_for_a_reset_after_a_failure(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
     from rclpy.time import Time
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64, UInt64
+    from std_msgs.msg import Empty, Float64, UInt64
 
     ns, io, state_pub, volts, trials = _plant_io(
         node_factory, ros_process, tmp_path, "dc_motor", "voltage"
     )
     steps: list = []
+    resets: list = []
     io.create_subscription(UInt64, "gpfrl/step", steps.append, 10)
+    io.create_subscription(Empty, "dc_motor/reset", resets.append, 10)
     ref_pub = io.create_publisher(Float64, "dc_motor/reference", _plant_qos())
     wait_for_subscriber(io, f"{ns}/dc_motor/reference")
     wait_for_publisher(io, f"{ns}/gpfrl/step")
+    wait_for_publisher(io, f"{ns}/dc_motor/reset")
 
-    def plant(t: float, angle: float) -> None:
+    def plant(t: float, angle: float, answer: list) -> None:
         """What dc_motor_sim publishes per step: the reference, then the state (stamp: t)."""
         ref_pub.publish(Float64(data=math.pi / 2))
         msg = JointState(name=["shaft"], position=[angle], velocity=[0.0], effort=[0.0])
         msg.header.stamp = Time(nanoseconds=round(t * 1e9)).to_msg()
-        n = len(volts)
+        n = len(answer)
         state_pub.publish(msg)
-        wait_for(lambda: len(volts) > n, timeout=10, what="a voltage for the state")
+        wait_for(lambda: len(answer) > n, timeout=10, what="an answer to the state")
 
     for k in range(5):  # one control period (1e-4 s) apart, as in lock-step
-        plant(k * 1e-4, 0.0)
+        plant(k * 1e-4, 0.0, volts)
     assert len(volts) == 5 and all(abs(v.data) == 24.0 for v in volts)  # bang-bang, V
     wait_for(lambda: steps and steps[-1].data == 4, timeout=10, what="gpfrl/step 4")
     # half a second later, still hanging 90 deg away: IAE 45 deg s, far over its 5.85. The
-    # trial fails; the plant does not reset itself, so the next starts here and is answered
-    plant(0.5004, 0.0)
+    # trial fails: no voltage, a reset instead (the plant restarts the level from rest)
+    plant(0.5004, 0.0, resets)
     wait_for(lambda: trials, timeout=10, what="gpfrl/trial")
-    assert trials[-1].data == 1 and len(volts) == 6
-    plant(0.5005, 0.0)  # the new trial's second state: a learning step, no failure yet
+    assert trials[-1].data == 1 and len(volts) == 5 and len(resets) == 1
+    plant(0.5004, 0.0, volts)  # the plant's start state: the new trial's first, answered
+    plant(0.5005, 0.0, volts)  # its second state: a learning step, no failure yet
     wait_for(lambda: steps and steps[-1].data == 6, timeout=10, what="gpfrl/step 6")
-    assert len(trials) == 1
+    assert len(trials) == 1 and len(volts) == 7 and len(resets) == 1
 
 
 @pytest.mark.parametrize(

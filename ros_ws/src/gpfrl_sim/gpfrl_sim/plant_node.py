@@ -6,8 +6,13 @@
   ``real_time_factor`` x the wall time elapsed calls for, holding the last command, and
   publishes the state once per tick.
 
-The state topic is reliable and transient-local (depth 10): a controller that subscribes after
-the node started still receives the initial state and can send the first command. A command
+The state topics are reliable and transient-local (depth 10): a controller that subscribes after
+the node started still receives the initial state and can send the first command. In lockstep
+(:attr:`PlantNode.state_qos`) their history is deeper (``LOCKSTEP_STATE_DEPTH``), so that a
+recorder that falls behind on a loaded machine loses no state (a reliable writer drops what
+falls out of its history, and the DC motor's figures in ``make demo`` are replayed from the
+recorded states); there only the initial state is published before the first command, so a
+late subscriber gets no burst of old states. A command
 that is NaN or infinite is refused with a warning and never integrated (in lockstep it does
 not step the plant either).
 """
@@ -28,6 +33,9 @@ from gpfrl_ros import declare, param
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+LOCKSTEP_STATE_DEPTH = 1000
+LOCKSTEP_STATE_QOS = QoSProfile(depth=LOCKSTEP_STATE_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -76,6 +84,11 @@ class PlantNode(Node):
         mode = "lockstep" if self.lockstep else f"{self.rtf:g} x real time at {self.rate:g} Hz"
         self.get_logger().info(f"{mode}, step {self.period:g} s, commands on "
                                f"{self.command_topic} ({self.command_unit})")  # fmt: skip
+
+    @property
+    def state_qos(self) -> QoSProfile:
+        """The state topics' QoS for the node's mode (see the module)."""
+        return LOCKSTEP_STATE_QOS if self.lockstep else STATE_QOS
 
     @property
     def sim_time(self) -> float:

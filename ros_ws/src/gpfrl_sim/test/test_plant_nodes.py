@@ -102,10 +102,38 @@ def test_dc_motor_lockstep_follows_the_class_and_publishes_the_reference(ros_pro
     np.testing.assert_allclose(np.array(got), np.array(expected), rtol=0, atol=1e-12)
     assert ctl.states[-1].name == ["shaft"]
     wait_for(lambda: len(refs) >= 30, what="the references")
-    last = [dc_motor.square_reference(k * plant.period, math.pi / 2, period)
-            for k in range(31)][-len(refs):]  # fmt: skip
+    last = [dc_motor.square_reference(k // 10) for k in range(31)][-len(refs):]
     assert [r.data for r in refs] == last
     assert {r.data for r in refs} == {math.pi / 2, -math.pi / 2}
+
+
+def test_dc_motor_reset_restarts_the_segment_from_rest(ros_process, node_factory):
+    """After a failure the learner sends dc_motor/reset instead of a voltage: the lever back
+    at rest at 0, the current level from its start (as benchmarks/dc_motor.py retries it)."""
+    from std_msgs.msg import Empty, Float64
+
+    ros_process(BIN / "dc_motor_sim", "--ros-args", "-p", "lockstep:=true",
+                "-p", "reference_period:=0.001")  # fmt: skip
+    refs = []
+    ctl = Controller(node_factory, "/dc_motor/state", "/dc_motor/voltage")
+    ctl.node.create_subscription(Float64, "/dc_motor/reference", refs.append, 10)
+    reset = ctl.node.create_publisher(Empty, "/dc_motor/reset", 10)
+    wait_for_subscriber(ctl.node, "/dc_motor/reset")
+    time.sleep(0.3)
+    for _ in range(15):  # into the second level (-90 deg), moving
+        ctl.send(24.0)
+    assert ctl.states[-1].position[0] != 0.0
+    wait_for(lambda: len(refs) >= 15, what="the references")  # (the initial one is latched)
+    n, m = len(ctl.states), len(refs)
+    reset.publish(Empty())
+    wait_for(lambda: len(ctl.states) > n and len(refs) > m, what="the state after the reset")
+    start = ctl.states[-1]
+    assert (start.position[0], start.velocity[0]) == (0.0, 0.0)
+    assert refs[-1].data == -math.pi / 2  # the same level
+    for _ in range(10):  # a whole level again from the reset, then the next one
+        ctl.send(24.0)
+    wait_for(lambda: len(refs) >= m + 11, what="the references")
+    assert [r.data for r in refs[-11:]] == [-math.pi / 2] * 10 + [math.pi / 2]
 
 
 def test_cartpole_real_time_runs_at_the_factor(ros_process, node_factory):

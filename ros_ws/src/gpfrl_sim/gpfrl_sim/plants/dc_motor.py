@@ -166,7 +166,7 @@ class DCMotor:
         return self.state.copy()
 
 
-def square_reference(t: float, amplitude: float = math.pi / 2.0, period: float = 1.5) -> float:
-    """The section 6.3.2 reference at time ``t`` (s): +``amplitude`` (rad) for the first
-    ``period`` s, then inverted every ``period`` s (90 deg, -90 deg, 90 deg, ...)."""
-    return amplitude if math.floor(t / period) % 2 == 0 else -amplitude
+def square_reference(segment: int, amplitude: float = math.pi / 2.0) -> float:
+    """The section 6.3.2 reference (rad) of reference segment ``segment`` (0, 1, ...):
+    +``amplitude`` in the first, then inverted in each next one (90 deg, -90 deg, ...)."""
+    return amplitude if segment % 2 == 0 else -amplitude
