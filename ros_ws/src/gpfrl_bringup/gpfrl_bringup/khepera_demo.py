@@ -261,6 +261,13 @@ def plant_summary(w: PlantWatch, balance: int) -> dict[str, Any]:
     }
 
 
+def load_settings(task_file: str) -> Any:
+    """The DC-motor task's settings of ``task_file`` (empty: the shipped one)."""
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    return load_task_file(task_file or task_file_path("dc_motor")).settings
+
+
 def motor_figures(recording: Path, task_file: str, schedule: Any,
                   inversions: int) -> dict[str, Any]:  # fmt: skip
     """The DC-motor benchmark's figures of the recorded run (``performance.step_figures``, as
@@ -276,7 +283,6 @@ def motor_figures(recording: Path, task_file: str, schedule: Any,
 
     from gpfrl_bringup.mcap_io import read_messages, recording_files
     from gpfrl_core import performance
-    from gpfrl_core.tasks import load_task_file, task_file_path
 
     messages = []  # (publish time, 0 reference / 1 state, message): the plant's order
     for path in recording_files(recording):
@@ -299,7 +305,13 @@ def motor_figures(recording: Path, task_file: str, schedule: Any,
         elif ref is not None:
             rows.append((value[0], ref, value[1], value[2]))
     data = np.array(rows, dtype=np.float64).reshape(-1, 4)
-    settings = load_task_file(task_file or task_file_path("dc_motor")).settings
+    if not rows:
+        raise RuntimeError("dc_motor: the recording holds no state")
+    gaps = np.diff(data[:, 0]) > 1.5 * load_settings(task_file).period  # one period, or 0 (reset)
+    if np.any(gaps):
+        raise RuntimeError(f"dc_motor: the recording lost states at {np.count_nonzero(gaps)} "
+                           "places (the recorder fell behind): no figures")  # fmt: skip
+    settings = load_settings(task_file)
     records = np.zeros((inversions + 1, len(performance.SEG_COLUMNS)))
     trials_at = np.zeros(inversions + 1, dtype=np.int64)
     starts = np.zeros(data.shape[0], dtype=np.bool_)
@@ -316,10 +328,21 @@ def motor_figures(recording: Path, task_file: str, schedule: Any,
             "_samples": samples}  # fmt: skip
 
 
+#: Not recorded in the DC-motor demo: three messages per learning step that the figures do not
+#: need, so that the recorder keeps up with the lock-step (a state it misses has no figures).
+MOTOR_UNRECORDED = ["/gpfrl/probabilities", "/gpfrl/internal_reinforcement", "/gpfrl/reward"]
+
+
 def motor_nodes(nodes: tuple[NodeSpec, ...], task_file: str,
                 segment: float) -> tuple[NodeSpec, ...]:  # fmt: skip
-    """The DC-motor plant graph with the learner's task file and the plant's segment length."""
-    extra = {"gpfrl_node": {"task_file": task_file}, "dc_motor_sim": {"reference_period": segment}}
+    """The DC-motor plant graph with the learner's task file, the plant's segment length (its
+    run starting once the learner and the recorder, if any, subscribe) and the recorder without
+    the learning state's per-step topics."""
+    recorder = any(n.name == "mcap_recorder" for n in nodes)
+    extra: dict[str, dict[str, Any]] = {
+        "gpfrl_node": {"task_file": task_file},
+        "dc_motor_sim": {"reference_period": segment, "start_subscribers": 1 + recorder},
+        "mcap_recorder": {"exclude": MOTOR_UNRECORDED}}  # fmt: skip
     return tuple(replace(n, parameters={**n.parameters, **extra.get(n.name, {})}) for n in nodes)
 
 
@@ -371,10 +394,10 @@ class Monitor:
                                          daemon=True)  # fmt: skip
         self._spinner.start()
 
-    def watched(self, publisher: str, recorded: bool) -> bool:
+    def watched(self, publisher: str, recorded: bool, unrecorded: tuple[str, ...] = ()) -> bool:
         """Whether every topic the node ``publisher`` publishes has its subscribers: the
-        recorder (if ``recorded``) and this node (for the topics it watches, whose publisher
-        it has seen too)."""
+        recorder (if ``recorded``, and the topic not ``unrecorded``) and this node (for the
+        topics it watches, whose publisher it has seen too)."""
         from rclpy.node import NodeNameNonExistentError
 
         try:
@@ -384,7 +407,7 @@ class Monitor:
         mine = {s.topic_name for s in self.node.subscriptions}
         names = [t for t, _ in topics if t not in ("/rosout", "/parameter_events")]
         return bool(names) and all(
-            self.node.count_subscribers(t) >= int(recorded) + (t in mine)
+            self.node.count_subscribers(t) >= int(recorded and t not in unrecorded) + (t in mine)
             and (t not in mine or self.node.count_publishers(t) >= 1)
             for t in names
         )
@@ -561,7 +584,8 @@ def main(argv: list[str] | None = None) -> int:
                 # state): first every topic of the others watched and recorded
                 deadline = time.monotonic() + 60.0
                 others = [n for n in procs if n != "mcap_recorder"]
-                while not all(monitor.watched(n, not args.no_record) for n in others):
+                skip = tuple(MOTOR_UNRECORDED) if args.task == "dc_motor" else ()
+                while not all(monitor.watched(n, not args.no_record, skip) for n in others):
                     dead = [n for n in procs if procs[n].poll() is not None]
                     if time.monotonic() > deadline or dead:
                         raise RuntimeError(f"the topics of {', '.join(others)} were not all "
@@ -615,8 +639,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.task == "dc_motor" and not args.no_record:
         from gpfrl_core.performance import Schedule
 
-        figures = motor_figures(out / "recording", args.task_file,
-                                Schedule(args.segment, args.settle), args.inversions)  # fmt: skip
+        try:
+            figures = motor_figures(out / "recording", args.task_file,
+                                    Schedule(args.segment, args.settle),
+                                    args.inversions)  # fmt: skip
+        except RuntimeError as exc:
+            print(f"khepera_demo: {exc}", file=sys.stderr)
+            figures, code = {"figures_error": str(exc), "_samples": []}, 1
         samples = figures.pop("_samples")
         summary.update(figures)
     summary["parameters"] = params

@@ -1,6 +1,6 @@
 # Parameters of the dc_motor_sim node (gpfrl_sim), with their defaults (all read-only: set them
-# at start): the geared DC motor and lever, dc_motor/voltage (V) in, dc_motor/state and the
-# square-wave dc_motor/reference out.
+# at start): the geared DC motor and lever, dc_motor/voltage (V) and dc_motor/reset in,
+# dc_motor/state and the square-wave dc_motor/reference out.
 #
 #     ros2 run gpfrl_sim dc_motor_sim --ros-args --params-file <this file> -p lockstep:=true
 #
@@ -25,7 +25,11 @@
     gear_ratio: 40.0
     # Voltage limit, V: commands are clamped to +-this. > 0.
     v_max: 24.0
-    # Reference level, rad (pi/2), inverted every reference_period.
+    # Reference level, rad (pi/2), inverted from one segment to the next.
     reference_amplitude: 1.5707963267948966
-    # Seconds between inversions of the reference. > 0.
+    # Seconds per reference segment (a whole number of steps). > 0. dc_motor/reset (a failure)
+    # puts the lever back at rest at 0 and restarts the current segment.
     reference_period: 1.5
+    # Lockstep: publish the initial state (which starts the run) once dc_motor/state and
+    # dc_motor/reference have this many subscribers (the learner, a recorder); 0: at once. >= 0.
+    start_subscribers: 0

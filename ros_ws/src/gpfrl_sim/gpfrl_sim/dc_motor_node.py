@@ -43,6 +43,10 @@ class DCMotorSettings(PlantSettings):
                                        "one segment to the next")  # fmt: skip
     reference_period: float = param(1.5, "seconds per reference segment (a whole number of "
                                     "steps)", above=0.0)  # fmt: skip
+    start_subscribers: int = param(0, "lockstep: publish the initial state (which starts the "
+                                   "run) once dc_motor/state and dc_motor/reference have this "
+                                   "many subscribers (the learner, a recorder); 0: at once",
+                                   minimum=0)  # fmt: skip
 
 
 class DCMotorNode(PlantNode):
@@ -69,6 +73,8 @@ class DCMotorNode(PlantNode):
         self.resets = 0
         self.state_pub = self.create_publisher(JointState, "dc_motor/state", self.state_qos)
         self.ref_pub = self.create_publisher(Float64, "dc_motor/reference", self.state_qos)
+        self.start_publishers = (self.state_pub, self.ref_pub)
+        self.start_subscribers = s.start_subscribers
         self.create_subscription(Empty, "dc_motor/reset", self._on_reset, COMMAND_QOS)
         self.start()
 

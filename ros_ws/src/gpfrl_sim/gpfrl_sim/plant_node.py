@@ -59,6 +59,11 @@ class PlantNode(Node):
     command_unit = ""
     period = 0.0  # simulated seconds per plant step
     command_max = math.inf  # commands are clamped to [-command_max, command_max]
+    #: Lockstep: the initial state (which starts the run) is published once each of
+    #: ``start_publishers`` has ``start_subscribers`` subscribers (the learner, a recorder that
+    #: must not miss the first states); 0: at once. Set by a subclass (from its settings).
+    start_publishers: tuple = ()
+    start_subscribers = 0
 
     def __init__(self, name: str, settings: type[PlantSettings]) -> None:
         super().__init__(name)
@@ -77,13 +82,22 @@ class PlantNode(Node):
     def start(self) -> None:
         """Subscribe, publish the initial state and (real time) start the timer."""
         self.create_subscription(Float64, self.command_topic, self._on_command, COMMAND_QOS)
-        self.publish_state()
+        if self.lockstep and self.start_subscribers > 0 and self.start_publishers:
+            self._waiting = self.create_timer(0.05, self._start_when_subscribed)
+        else:
+            self.publish_state()
         if not self.lockstep:
             self._last_tick = time.monotonic()
             self.create_timer(1.0 / self.rate, self._on_tick)
         mode = "lockstep" if self.lockstep else f"{self.rtf:g} x real time at {self.rate:g} Hz"
         self.get_logger().info(f"{mode}, step {self.period:g} s, commands on "
                                f"{self.command_topic} ({self.command_unit})")  # fmt: skip
+
+    def _start_when_subscribed(self) -> None:
+        n = self.start_subscribers
+        if all(self.count_subscribers(p.topic_name) >= n for p in self.start_publishers):
+            self._waiting.cancel()
+            self.publish_state()
 
     @property
     def state_qos(self) -> QoSProfile:
