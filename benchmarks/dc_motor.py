@@ -2,10 +2,12 @@
 
 A geared DC motor lifts a 0.5 kg load on a 0.5 m lever (``gpfrl_sim.plants.dc_motor``, gear
 ratio 40 assumed) under bang-bang +-24 V control by one GPFRL agent with 30 rules
-(``learners/dc_motor_appendix_c.yaml``). The task is the learning node's: ``tasks/dc_motor.yaml``,
-computed per controller sample by ``gpfrl_core.performance`` (error, error rate, the IAE/ITAE
-failure signal of eq. 6.19-6.25, the voltage); ``benchmarks.dc_motor_loop`` runs it in a
-compiled loop.
+(``learners/dc_motor_appendix_c.yaml``). The task is the learning node's (``tasks/dc_motor.yaml``,
+its default, and ``tasks/dc_motor_printed.yaml``, as printed), computed per controller sample
+by ``gpfrl_core.performance`` (error, error rate, the IAE/ITAE failure signal of eq.
+6.19-6.25, the voltage) under the protocol and figures of ``performance.schedule_sample`` and
+``step_figures``, which ``make demo ARGS='--task dc_motor'`` runs over topics;
+``benchmarks.dc_motor_loop`` runs it in a compiled loop.
 
 Definitions (section 6.3.2.5): a *trial* is the time one policy runs from the start state (the
 lever hanging at rest, 90 deg from the reference) until a failure, after which the policy has
@@ -25,7 +27,9 @@ Variants, each over ``--tests`` tests with seeds ``--seed`` + i:
 * ``appendix_c``: the dissertation's program as printed (no noise: every test is the same);
 * ``appendix_c_noise``: the same with appendix C's uniform random term on P (range 20 %,
   i.e. U(-0.1, 0.1)), so that tests differ;
-* the improved variant named in ``VARIANTS``.
+* ``prior_sign``: appendix C from a declared prior table;
+* ``prior_strict``: the learning node's default task file (``learners/dc_motor_improved.yaml``),
+  whose figures for one seed ``make demo ARGS='--task dc_motor'`` reproduces.
 
 Run: ``python -m benchmarks.dc_motor [--seed S] [--tests 20] [--out DIR]`` (about a minute).
 Writes ``results.json``, ``dc_motor_response.png``, ``dc_motor_trials.png`` and

@@ -28,10 +28,15 @@ lock-step with the learner and the recorder, until a trial lasts ``--balance`` l
 steps of each trial (and for the motor the angle and the reference over the last levels).
 ``summary.json``: ``steps``, ``trials``, ``trial_steps``, ``learned``, ``trials_to_learn`` (the
 first trial that lasted ``balance_steps``, counted; a few more may follow while the graph
-stops) and, for the motor, from the recorded ``dc_motor/state``
-and ``dc_motor/reference``: ``steady_state_error_deg`` (mean |reference - angle| over the last
-0.5 s of each level) and ``overshoot_deg`` (the largest excursion past a new level), over the
-last ``--levels`` complete levels after a reference inversion.
+stops). The motor runs the DC-motor benchmark's protocol (``gpfrl_core.performance``: levels
+of ``--segment`` s, a failure resets the plant and retries the level) with the task file
+``--task-file`` until the first level and ``--inversions`` inversions are held (or
+``--max-steps``), and ``summary.json`` adds the benchmark's figures of the run
+(``performance.step_figures``: ``trials_to_learn``, ``trials_used``, ``inversion_failures``,
+``completed``, ``steady_state_error_deg`` (mean |e| from ``--settle`` s into each inversion),
+``overshoot_deg``, ...), replayed from the recorded ``dc_motor/state`` and
+``dc_motor/reference`` through the task's equations: what ``benchmarks/dc_motor.py`` computes
+for the same task file, schedule and seed.
 """
 
 from __future__ import annotations
@@ -522,9 +527,13 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
     if args.inversions < 0 or not 0.0 <= args.settle < args.segment:
         p.error("--inversions must be >= 0 and --settle in [0, --segment)")
+    if args.task == "dc_motor" and not args.balance:  # one level's samples
+        from gpfrl_core.performance import Schedule
+
+        period = load_settings(args.task_file).period
+        args.balance = Schedule(args.segment, args.settle).samples(period)
     if args.task != "khepera":
-        level = round(args.segment / 1e-4)  # dc_motor: one level's samples, 1e-4 s apart
-        args.balance = args.balance or {"cartpole": 10_000, "dc_motor": level}[args.task]
+        args.balance = args.balance or {"cartpole": 10_000}[args.task]
         args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 1_000_000}[args.task]
     return args
 
