@@ -336,18 +336,21 @@ def motor_figures(recording: Path, task_file: str, schedule: Any,
 #: Not recorded in the DC-motor demo: three messages per learning step that the figures do not
 #: need, so that the recorder keeps up with the lock-step (a state it misses has no figures).
 MOTOR_UNRECORDED = ["/gpfrl/probabilities", "/gpfrl/internal_reinforcement", "/gpfrl/reward"]
+#: The recorder's queue per topic in the DC-motor demo: deep enough that the lock-step, which
+#: does not wait for the recorder, never overflows it (an overflowing reader drops states).
+MOTOR_QUEUE = 200_000
 
 
 def motor_nodes(nodes: tuple[NodeSpec, ...], task_file: str,
                 segment: float) -> tuple[NodeSpec, ...]:  # fmt: skip
     """The DC-motor plant graph with the learner's task file, the plant's segment length (its
     run starting once the learner and the recorder, if any, subscribe) and the recorder without
-    the learning state's per-step topics."""
+    the learning state's per-step topics, with a deep queue."""
     recorder = any(n.name == "mcap_recorder" for n in nodes)
     extra: dict[str, dict[str, Any]] = {
         "gpfrl_node": {"task_file": task_file},
         "dc_motor_sim": {"reference_period": segment, "start_subscribers": 1 + recorder},
-        "mcap_recorder": {"exclude": MOTOR_UNRECORDED}}  # fmt: skip
+        "mcap_recorder": {"exclude": MOTOR_UNRECORDED, "queue_depth": MOTOR_QUEUE}}  # fmt: skip
     return tuple(replace(n, parameters={**n.parameters, **extra.get(n.name, {})}) for n in nodes)
 
 

@@ -33,7 +33,7 @@ from gpfrl_ros import declare, param
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
-LOCKSTEP_STATE_DEPTH = 50_000
+LOCKSTEP_STATE_DEPTH = 1000
 LOCKSTEP_STATE_QOS = QoSProfile(depth=LOCKSTEP_STATE_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
