@@ -88,10 +88,10 @@ class Monitor:
                                          daemon=True)  # fmt: skip
         self._spinner.start()
 
-    def watched(self, publisher: str, recorded: bool) -> bool:
+    def watched(self, publisher: str, recorded: bool, unrecorded: tuple[str, ...] = ()) -> bool:
         """Whether every topic the node ``publisher`` publishes has its subscribers: the
-        recorder (if ``recorded``) and this node (for the topics it watches, whose publisher
-        it has seen too)."""
+        recorder (if ``recorded``, and the topic not ``unrecorded``) and this node (for the
+        topics it watches, whose publisher it has seen too)."""
         from rclpy.node import NodeNameNonExistentError
 
         try:
@@ -101,7 +101,7 @@ class Monitor:
         mine = {s.topic_name for s in self.node.subscriptions}
         names = [t for t, _ in topics if t not in ("/rosout", "/parameter_events")]
         return bool(names) and all(
-            self.node.count_subscribers(t) >= int(recorded) + (t in mine)
+            self.node.count_subscribers(t) >= int(recorded and t not in unrecorded) + (t in mine)
             and (t not in mine or self.node.count_publishers(t) >= 1)
             for t in names
         )
@@ -153,10 +153,11 @@ class GraphRun:
         return self.logs / f"{name}.log"
 
     def start(self, monitor: Monitor, recorded: bool,
-              before: Callable[[str], None] | None = None) -> None:  # fmt: skip
+              before: Callable[[str], None] | None = None,
+              unrecorded: tuple[str, ...] = ()) -> None:  # fmt: skip
         """Start the nodes in the graph's order (``before(name)`` first, if given), the last
-        once every topic of the others is watched and recorded (RuntimeError after
-        :data:`READY_TIMEOUT` s, or when one of them exited)."""
+        once every topic of the others is watched and recorded (but ``unrecorded``;
+        RuntimeError after :data:`READY_TIMEOUT` s, or when one of them exited)."""
         for spec in self.nodes:
             name = spec.name
             if before is not None:
@@ -164,7 +165,7 @@ class GraphRun:
             if spec is self.nodes[-1]:
                 deadline = time.monotonic() + READY_TIMEOUT
                 others = [n for n in self.procs if n != RECORDER]
-                while not all(monitor.watched(n, recorded) for n in others):
+                while not all(monitor.watched(n, recorded, unrecorded) for n in others):
                     dead = [n for n in self.procs if self.procs[n].poll() is not None]
                     if time.monotonic() > deadline or dead:
                         why = f"{', '.join(dead)} exited (see {self.logs})" if dead else (

@@ -37,10 +37,16 @@ the recorded ``gpfrl/step`` and ``gpfrl/trial`` (``figures_from``; the live moni
 outcome (the steps the graph ran on while it stopped are not counted; ``steps_run`` has them
 all), ``learned``; for the cart-pole, the benchmark's run (``benchmarks.cartpole.run_one``,
 variant ``improved``) with the same ``--seed``, ``max_steps = --balance`` and ``--max-trials``
-gives the same figures. For the motor, from the recorded ``dc_motor/state``
-and ``dc_motor/reference``: ``steady_state_error_deg`` (mean |reference - angle| over the last
-0.5 s of each level) and ``overshoot_deg`` (the largest excursion past a new level), over the
-last ``--levels`` complete levels after a reference inversion.
+gives the same figures.
+The motor runs the DC-motor benchmark's protocol (``gpfrl_core.performance``: levels
+of ``--segment`` s, a failure resets the plant and retries the level) with the task file
+``--task-file`` until the first level and ``--inversions`` inversions are held (or
+``--max-steps``), and ``summary.json`` adds the benchmark's figures of the run
+(``performance.step_figures``: ``trials_to_learn``, ``trials_used``, ``inversion_failures``,
+``completed``, ``steady_state_error_deg`` (mean |e| from ``--settle`` s into each inversion),
+``overshoot_deg``, ...), replayed from the recorded ``dc_motor/state`` and
+``dc_motor/reference`` through the task's equations: what ``benchmarks/dc_motor.py`` computes
+for the same task file, schedule and seed.
 """
 
 from __future__ import annotations
@@ -56,12 +62,13 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from gpfrl_bringup import graphs
 from gpfrl_bringup.graph_run import GraphRun, Monitor
+from gpfrl_bringup.graphs import NodeSpec
 from gpfrl_core import trials
 
 TASKS = ("khepera", *graphs.PLANTS)
@@ -294,48 +301,92 @@ def plant_summary(w: PlantWatch, balance: int, max_trials: int) -> dict[str, Any
     }
 
 
-def motor_figures(recording: Path, levels: int) -> dict[str, Any]:
-    """Steady-state error and overshoot of the recorded angle (``dc_motor/state``) against the
-    recorded reference (``dc_motor/reference``, published just before each state), over the
-    last ``levels`` complete levels that follow an inversion of the reference."""
+def load_settings(task_file: str) -> Any:
+    """The DC-motor task's settings of ``task_file`` (empty: the shipped one)."""
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    return load_task_file(task_file or task_file_path("dc_motor")).settings
+
+
+def motor_figures(recording: Path, task_file: str, schedule: Any,
+                  inversions: int) -> dict[str, Any]:  # fmt: skip
+    """The DC-motor benchmark's figures of the recorded run (``performance.step_figures``, as
+    ``benchmarks/dc_motor.py`` computes them for one test): the recorded states
+    (``dc_motor/state``), each with its reference (``dc_motor/reference``, published just
+    before it), replayed through the task's equations (``task_file``'s settings; empty: the
+    shipped one) and ``schedule`` (``performance.Schedule``) over 1 + ``inversions`` levels.
+    A trial that does not start at rest (the plant not reset after a failure) is an error."""
+    import numpy as np
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
 
     from gpfrl_bringup.mcap_io import read_messages, recording_files
+    from gpfrl_core import performance
 
-    samples: list[tuple[float, float, float]] = []  # t, angle, reference (deg)
-    ref: float | None = None
+    messages = []  # (publish time, 0 reference / 1 state, message): the plant's order
     for path in recording_files(recording):
         with path.open("rb") as f:
             for channel, _, message in read_messages(f):
                 if channel.topic == "/dc_motor/reference":
-                    ref = math.degrees(deserialize_message(message.data, Float64).data)
-                elif channel.topic == "/dc_motor/state" and ref is not None:
+                    ref = deserialize_message(message.data, Float64)
+                    messages.append((message.publish_time, 0, ref.data))
+                elif channel.topic == "/dc_motor/state":
                     s = deserialize_message(message.data, JointState)
-                    t = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
-                    samples.append((t, math.degrees(s.position[0]), ref))
-    # levels: runs of one reference; complete when another follows
-    runs = [list(g) for _, g in itertools.groupby(samples, key=lambda x: x[2])]
-    per_level = []
-    for before, level, _ in zip(runs, runs[1:], runs[2:], strict=False):
-        t0, end, target = level[0][0], level[-1][0], level[0][2]
-        rising = target > before[0][2]
-        late = [abs(a - r) for t, a, r in level if t >= end - 0.5]
-        past = [(a - r) if rising else (r - a) for _, a, r in level]
-        per_level.append({"start_s": round(t0, 4), "reference_deg": target,
-                          "steady_state_error_deg": sum(late) / len(late),
-                          "overshoot_deg": max(0.0, *past)})  # fmt: skip
-    last = per_level[-levels:]
-    return {
-        "levels_complete": len(per_level),
-        "levels_used": len(last),
-        "steady_state_error_deg": (sum(x["steady_state_error_deg"] for x in last) / len(last)
-                                   if last else None),
-        "overshoot_deg": max(x["overshoot_deg"] for x in last) if last else None,
-        "per_level": per_level,
-        "_samples": samples,
-    }  # fmt: skip
+                    stamp = s.header.stamp.sec + s.header.stamp.nanosec * 1e-9
+                    state = (stamp, s.position[0], s.velocity[0])
+                    messages.append((message.publish_time, 1, state))
+    messages.sort(key=lambda m: (m[0], m[1]))
+    rows = []  # time, reference (rad), angle (rad), speed (rad/s)
+    ref: float | None = None
+    for _, kind, value in messages:
+        if kind == 0:
+            ref = value
+        elif ref is not None:
+            rows.append((value[0], ref, value[1], value[2]))
+    data = np.array(rows, dtype=np.float64).reshape(-1, 4)
+    if not rows:
+        raise RuntimeError("dc_motor: the recording holds no state")
+    gaps = np.diff(data[:, 0]) > 1.5 * load_settings(task_file).period  # one period, or 0 (reset)
+    if np.any(gaps):
+        raise RuntimeError(f"dc_motor: the recording lost states at {np.count_nonzero(gaps)} "
+                           "places (the recorder fell behind): no figures")  # fmt: skip
+    settings = load_settings(task_file)
+    records = np.zeros((inversions + 1, len(performance.SEG_COLUMNS)))
+    trials_at = np.zeros(inversions + 1, dtype=np.int64)
+    starts = np.zeros(data.shape[0], dtype=np.bool_)
+    trials = performance.replay_schedule(
+        data[:, 1].copy(), data[:, 2].copy(), data[:, 3].copy(), settings.params(),
+        schedule.samples(settings.period), schedule.settle, records, trials_at, starts)  # fmt: skip
+    starts[0] = False  # (the first trial starts where the plant started)
+    if np.any(data[starts, 2:] != 0.0):
+        raise RuntimeError("dc_motor: a trial of the recording does not start at rest: the plant "
+                           "was not reset after a failure")  # fmt: skip
+    samples = [(t, math.degrees(a), math.degrees(r)) for t, r, a, _ in rows]
+    return {**performance.step_figures(records, trials_at, trials),
+            "segment_s": schedule.segment, "settle_s": schedule.settle,
+            "_samples": samples}  # fmt: skip
+
+
+#: Not recorded in the DC-motor demo: three messages per learning step that the figures do not
+#: need, so that the recorder keeps up with the lock-step (a state it misses has no figures).
+MOTOR_UNRECORDED = ["/gpfrl/probabilities", "/gpfrl/internal_reinforcement", "/gpfrl/reward"]
+#: The recorder's queue per topic in the DC-motor demo: deep enough that the lock-step, which
+#: does not wait for the recorder, never overflows it (an overflowing reader drops states).
+MOTOR_QUEUE = 200_000
+
+
+def motor_nodes(nodes: tuple[NodeSpec, ...], task_file: str,
+                segment: float) -> tuple[NodeSpec, ...]:  # fmt: skip
+    """The DC-motor plant graph with the learner's task file, the plant's segment length (its
+    run starting once the learner and the recorder, if any, subscribe) and the recorder without
+    the learning state's per-step topics, with a deep queue."""
+    recorder = any(n.name == "mcap_recorder" for n in nodes)
+    extra: dict[str, dict[str, Any]] = {
+        "gpfrl_node": {"task_file": task_file},
+        "dc_motor_sim": {"reference_period": segment, "start_subscribers": 1 + recorder},
+        "mcap_recorder": {"exclude": MOTOR_UNRECORDED, "queue_depth": MOTOR_QUEUE}}  # fmt: skip
+    return tuple(replace(n, parameters={**n.parameters, **extra.get(n.name, {})}) for n in nodes)
 
 
 def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Path) -> None:
@@ -420,7 +471,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     k = p.add_argument_group("khepera")
     k.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     k.add_argument("--world", default="arena", help="world name or file (arena)")
-    k.add_argument("--task-file", default="", help="task file of the learner (the shipped one)")
+    k.add_argument("--task-file", default="",
+                   help="task file of the learner (khepera, dc_motor; the shipped one)")
     k.add_argument(
         "--rate",
         type=float,
@@ -455,12 +507,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         default=0,
         help="stop after this many learning steps (cartpole 100000; dc_motor 60000)",
     )
-    plant.add_argument(
-        "--levels",
-        type=int,
-        default=2,
-        help="dc_motor: reference levels the figures are taken over (2)",
-    )
+    motor = p.add_argument_group("dc_motor (the schedule of benchmarks/dc_motor.py)")
+    motor.add_argument("--inversions", type=int, default=10,
+                       help="stop when the first level and this many inversions are held (10)")
+    motor.add_argument("--segment", type=float, default=1.5, help="seconds per level (1.5)")
+    motor.add_argument("--settle", type=float, default=1.0,
+                       help="seconds into a level where the steady state begins (1.0)")
     args = p.parse_args(argv)  # fmt: skip
     if args.frozen and args.policy is None:
         p.error("--frozen needs --policy (a learned policy to exploit)")
@@ -470,11 +522,16 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
     if args.max_trials < 1:
         p.error("--max-trials must be >= 1")
-    if args.levels < 1:
-        p.error("--levels must be >= 1")
+    if args.inversions < 0 or not 0.0 <= args.settle < args.segment:
+        p.error("--inversions must be >= 0 and --settle in [0, --segment)")
+    if args.task == "dc_motor" and not args.balance:  # one level's samples
+        from gpfrl_core.performance import Schedule
+
+        period = load_settings(args.task_file).period
+        args.balance = Schedule(args.segment, args.settle).samples(period)
     if args.task != "khepera":
-        args.balance = args.balance or {"cartpole": 10_000, "dc_motor": 15_000}[args.task]
-        args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 60_000}[args.task]
+        args.balance = args.balance or {"cartpole": 10_000}[args.task]
+        args.max_steps = args.max_steps or {"cartpole": 100_000, "dc_motor": 1_000_000}[args.task]
     return args
 
 
@@ -507,6 +564,10 @@ def main(argv: list[str] | None = None) -> int:
         params = {"task": args.task, "seed": args.seed, "balance_steps": args.balance,
                   "max_trials": args.max_trials, "max_steps": args.max_steps,
                   "out": str(out)}  # fmt: skip
+        if args.task == "dc_motor":
+            nodes = motor_nodes(nodes, args.task_file, args.segment)
+            params.update(task_file=args.task_file or "(shipped)", inversions=args.inversions,
+                          segment_s=args.segment, settle_s=args.settle)  # fmt: skip
     print("khepera_demo: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     run = GraphRun(nodes, out)
     watch, plant_watch = Watch(), PlantWatch()
@@ -527,13 +588,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         khepera = args.task == "khepera"
         monitor = Monitor(khepera_subscriptions(watch) if khepera else plant_subscriptions(pw))
-        run.start(monitor, not args.no_record, before)
+        skip = tuple(MOTOR_UNRECORDED) if args.task == "dc_motor" else ()
+        run.start(monitor, not args.no_record, before, skip)
         procs = run.procs
         if khepera:
             goal = args.minutes * 60.0
             monitor.watch(lambda: watch.sim_time >= goal,
                           lambda: f"simulated {watch.sim_time:6.1f}/{goal:.0f} s, "
                           f"{watch.collisions} collisions", stop_event, procs)  # fmt: skip
+        elif args.task == "dc_motor":  # every level held: whole levels per trial, summed
+            monitor.watch(lambda: pw.step >= args.max_steps or sum(
+                n // args.balance for n in pw.trial_steps) > args.inversions,
+                          lambda: f"step {pw.step}/{args.max_steps}, trial {len(pw.trials) + 1}",
+                          stop_event, procs)  # fmt: skip
         else:
 
             def ended() -> bool:  # the protocol's outcome, or --max-steps
@@ -576,7 +643,15 @@ def main(argv: list[str] | None = None) -> int:
                "figures_from": "monitor" if args.no_record else "recording"}  # fmt: skip
     samples: list[Any] = []
     if args.task == "dc_motor" and not args.no_record:
-        figures = motor_figures(out / "recording", args.levels)
+        from gpfrl_core.performance import Schedule
+
+        try:
+            figures = motor_figures(out / "recording", args.task_file,
+                                    Schedule(args.segment, args.settle),
+                                    args.inversions)  # fmt: skip
+        except RuntimeError as exc:
+            print(f"khepera_demo: {exc}", file=sys.stderr)
+            figures, code = {"figures_error": str(exc), "_samples": []}, 1
         samples = figures.pop("_samples")
         summary.update(figures)
     summary["parameters"] = params
