@@ -2,8 +2,13 @@
 
 It opens any pyserial port or URL (``/dev/rfcomm0``, ``/dev/ttyUSB0``, ``socket://host:port``,
 a pseudo-terminal) at 115200 8N1, sends one command at a time and waits for its reply at most
-``timeout`` seconds. Before each attempt it discards whatever the robot sent unasked (late
-replies, junk); a malformed reply or a timeout is retried ``retries`` times, then raised. Every
+``timeout`` seconds. Before each attempt it discards whatever the robot sent unasked (junk); a
+malformed reply or a timeout is retried ``retries`` times, then raised. A reply is only ever
+taken as the answer to the request just sent: after an attempt that failed (no reply in time,
+or one that does not parse), the next request first drains the line until it is quiet for
+``timeout`` seconds (so a late reply is read and dropped, never paired with a later request);
+a line that never goes quiet is a :class:`LinkTimeout`. :attr:`KheperaClient.sent_at` is when
+the request of the last reply was written (``time.monotonic()``), for stamping. Every
 method raises :class:`LinkTimeout`, :class:`LinkDown` or a
 :class:`~khepera3.protocol.ReplyError` and nothing else. Lines are cut by the project's one
 framer (:class:`khepera3.framing.LineFramer`). :class:`LinkStats` counts round-trip times and
@@ -13,6 +18,7 @@ errors.
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -33,6 +39,10 @@ from khepera3.protocol import (
 )
 
 R = TypeVar("R", bound=Reply)
+
+#: The longest drain after a failed attempt, in request timeouts: a line busy for longer
+#: (a robot streaming junk) fails the request instead.
+DRAIN_LIMIT = 8
 
 
 class LinkError(Exception):
@@ -59,6 +69,7 @@ class LinkStats:
     retries: int = 0
     link_downs: int = 0
     junk_bytes: int = 0
+    late_lines: int = 0  # lines drained after a failed attempt (late replies, mostly)
     rtts: deque[float] = field(default_factory=deque, repr=False)
 
     def add_rtt(self, rtt: float) -> None:
@@ -82,6 +93,9 @@ class LinkStats:
 class KheperaCommands:
     """The robot's commands as typed calls over :meth:`request`: the serial client's, or any
     other link's to something that answers the protocol (the simulator in the same process)."""
+
+    #: When the request of the last reply :meth:`request` returned was sent (the link's clock).
+    sent_at: float = math.nan
 
     @property
     def is_open(self) -> bool:
@@ -174,6 +188,7 @@ class KheperaClient(KheperaCommands):
         self.stats = stats if stats is not None else LinkStats()
         self._serial: Any = None
         self._framer = LineFramer()
+        self._unsettled = False  # an attempt failed: drain the line before the next one
 
     # --- the port ------------------------------------------------------------------------
 
@@ -200,6 +215,7 @@ class KheperaClient(KheperaCommands):
             self._serial = None
             raise LinkDown(f"cannot open {self.port}: {error}") from error
         self._framer.clear()
+        self._unsettled = False
 
     def close(self) -> None:
         """Close the port (never raises)."""
@@ -242,6 +258,30 @@ class KheperaClient(KheperaCommands):
         if held.strip(LINE_ENDINGS):
             self.stats.junk_bytes += len(held)
 
+    def _drain(self) -> None:
+        """Read and drop everything until nothing came for ``timeout`` s: the late reply of a
+        failed attempt (or its junk) is gone before the next command is written. Raises
+        :class:`LinkTimeout` when the line is still busy after :data:`DRAIN_LIMIT` timeouts."""
+        port = self._serial
+        start = quiet_since = time.monotonic()
+        while True:
+            now = time.monotonic()
+            if now - quiet_since >= self.timeout:
+                break
+            if now - start >= DRAIN_LIMIT * self.timeout:
+                raise LinkTimeout(f"{self.port}: the line is not quiet after "
+                                  f"{now - start:.2f} s of draining")  # fmt: skip
+            port.timeout = min(self.timeout - (now - quiet_since), 0.05)
+            data = port.read(max(1, port.in_waiting))
+            if data:
+                quiet_since = time.monotonic()
+                self.stats.junk_bytes += len(data)
+                self.stats.late_lines += data.count(b"\n")
+        held = self._framer.clear()
+        if held.strip(LINE_ENDINGS):
+            self.stats.junk_bytes += len(held)
+        self._unsettled = False
+
     def _read_line(self, deadline: float) -> bytes:
         """The next non-empty line (without its terminator) before ``deadline``."""
         port = self._serial
@@ -263,7 +303,9 @@ class KheperaClient(KheperaCommands):
 
     def request(self, command: bytes, expect: str) -> Reply:
         """Send ``command`` and return its parsed reply (letter ``expect``), retrying a
-        timeout or a malformed reply ``retries`` times after flushing the input."""
+        timeout or a malformed reply ``retries`` times; each attempt after a failed one starts
+        by draining the line until it is quiet (:meth:`_drain`), every attempt by discarding
+        the input already there."""
         if self._serial is None:
             raise LinkDown(f"{self.port} is not open")
         error: LinkTimeout | ReplyError | None = None
@@ -272,6 +314,8 @@ class KheperaClient(KheperaCommands):
                 self.stats.retries += 1
             self.stats.requests += 1
             try:
+                if self._unsettled:
+                    self._drain()
                 self._flush_input()
                 if self._serial.timeout != self.timeout:
                     self._serial.timeout = self.timeout
@@ -281,10 +325,12 @@ class KheperaClient(KheperaCommands):
                 reply = protocol.parse_reply(line, expect)
             except LinkTimeout as timeout:
                 self.stats.timeouts += 1
+                self._unsettled = True
                 error = timeout
                 continue
             except ReplyError as bad:
                 self.stats.protocol_errors += 1
+                self._unsettled = True
                 error = bad
                 continue
             except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
@@ -293,6 +339,7 @@ class KheperaClient(KheperaCommands):
                 raise self._down(failure) from failure
             self.stats.replies += 1
             self.stats.add_rtt(time.monotonic() - start)
+            self.sent_at = start
             return reply
         assert error is not None
         raise error

@@ -56,6 +56,53 @@ def test_stale_lines_are_discarded_before_a_request(
     assert client.stats.protocol_errors == 0 and client.stats.junk_bytes > 0
 
 
+def test_a_late_reply_is_drained_never_taken_for_the_next_request(peer: KheperaPeer) -> None:
+    """0.3 s of latency against a 0.25 s timeout: the first N times out and its reply comes
+    late. The next request first drains the line until it is quiet for a timeout, so it gets
+    its own reply (the peer's counter 2), not the late one (1), and it is stamped with the
+    time it was sent."""
+    with KheperaClient(peer.port, timeout=0.25, retries=0) as client:
+        peer.latency = 0.3
+        with pytest.raises(LinkTimeout):
+            client.read_ir()
+        peer.latency = 0.0
+        before = time.monotonic()
+        reply = client.read_ir()
+        assert reply.timestamp == 2  # its own reply, not the late one
+        assert client.stats.late_lines == 1
+        # sent once the line was quiet for 0.25 s after the late reply (0.05 s into the call)
+        assert client.sent_at - before >= 0.25 + 0.04
+        assert client.sent_at == pytest.approx(peer.received_at[-1], abs=0.05)  # its N
+
+
+def test_a_line_that_never_goes_quiet_fails_the_request(peer: KheperaPeer) -> None:
+    with KheperaClient(peer.port, timeout=0.05, retries=0) as client:
+        stream = threading.Event()
+
+        def chatter() -> None:  # junk every 10 ms, unasked
+            import os
+
+            while not stream.is_set():
+                with contextlib.suppress(OSError):
+                    os.write(peer._master, b"xx\r\n")
+                time.sleep(0.01)
+
+        peer.script = lambda line: b""  # the first N times out: the next one must drain
+        with pytest.raises(LinkTimeout):
+            client.read_ir()
+        thread = threading.Thread(target=chatter, daemon=True)
+        thread.start()
+        try:
+            start = time.monotonic()
+            with pytest.raises(LinkTimeout, match="not quiet"):
+                client.read_ir()
+            assert time.monotonic() - start < 1.0
+            assert peer.commands("N") == [b"N"]  # nothing written into a busy line
+        finally:
+            stream.set()
+            thread.join()
+
+
 def test_errors_once_retries_are_used_up(peer: KheperaPeer, client: KheperaClient) -> None:
     peer.script = lambda line: b"n,1,2,3\r\n"
     with pytest.raises(WrongFieldCount):
