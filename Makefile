@@ -20,7 +20,7 @@ SRC_FILES := $(shell find ros_ws/src -type f -not -path '*/test/*' -not -path '*
 
 venv: $(VENV_STAMP)
 
-$(VENV_STAMP): requirements.txt constraints.txt tools/make-venv
+$(VENV_STAMP): requirements.txt constraints.txt tools/make-venv tools/fix-ros-cmake.py
 	tools/make-venv $(PYTHON)
 	touch $@
 

@@ -35,7 +35,8 @@ def main(argv: list[str] | None = None) -> int:
     from ament_index_python.packages import get_package_prefix
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
-    from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+    from khepera_msgs.msg import IrReadings, WheelCommand
 
     params = {"messages": args.messages, "rate_hz": args.rate, "seed": args.seed,
               "ros_domain_id": os.environ.get("ROS_DOMAIN_ID"), "out": args.out}  # fmt: skip
@@ -51,9 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init()
     probe = rclpy.create_node("latency_probe", namespace=ns)
     arrivals: list[float] = []
-    probe.create_subscription(Float64MultiArray, "wheel_cmd",
+    probe.create_subscription(WheelCommand, "wheel_cmd",
                               lambda _m: arrivals.append(time.perf_counter()), 100)  # fmt: skip
-    pub = probe.create_publisher(Float32MultiArray, "ir/proximity", qos_profile_sensor_data)
+    pub = probe.create_publisher(IrReadings, "ir/proximity", qos_profile_sensor_data)
     executor = SingleThreadedExecutor()
     executor.add_node(probe)
     threading.Thread(target=executor.spin, daemon=True).start()
@@ -63,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         while not arrivals:  # discovery and the node's start-up (kernels compiled or cached)
             if time.monotonic() > deadline or node_proc.poll() is not None:
                 raise SystemExit("node_latency: gpfrl_node did not answer within 60 s")
-            pub.publish(Float32MultiArray(data=[0.0] * 11))
+            pub.publish(IrReadings(proximity=[0.0] * 11))
             time.sleep(0.05)
         time.sleep(0.5)
         progress = common.Progress("readings", args.messages)
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         for i in range(args.messages):
             reading = (rng.uniform(0, 0.6, 11) * (rng.random(11) < 0.3)).astype(np.float32)
             sent.append(time.perf_counter())
-            pub.publish(Float32MultiArray(data=reading.tolist()))
+            pub.publish(IrReadings(proximity=reading.tolist()))
             time.sleep(1.0 / args.rate)
             progress.update(i + 1)
         time.sleep(1.0)

@@ -14,11 +14,13 @@ from catkin_pkg.package import parse_package
 
 REPO = Path(__file__).resolve().parents[1]
 DOCKER = REPO / "docker"
-PACKAGES = ["khepera3", "gpfrl_core", "khepera_driver", "gpfrl_sim", "gpfrl_bringup"]
+PACKAGES = ["khepera3", "khepera_msgs", "gpfrl_core", "khepera_driver", "gpfrl_sim",
+            "gpfrl_bringup"]  # fmt: skip
 BASE = "ros:jazzy-ros-base"
 
 # rosdep key -> the apt package (Ubuntu 24.04, ROS 2 Jazzy) that provides it; None: in the
-# base image (ros-base: ros_core, rclpy, the core interfaces).
+# base image (ros-base: ros_core, rclpy, the core interfaces, ament_cmake and the rosidl
+# generators that build the interface package, cmake and a compiler).
 APT_OF_KEY: dict[str, str | None] = {
     "python3-numpy": "python3-numpy",
     "python3-yaml": "python3-yaml",
@@ -31,6 +33,9 @@ APT_OF_KEY: dict[str, str | None] = {
     "std_msgs": None,
     "builtin_interfaces": None,
     "rosgraph_msgs": None,
+    "ament_cmake": None,
+    "rosidl_default_generators": None,
+    "rosidl_default_runtime": None,
     "launch": None,
     "launch_ros": "ros-jazzy-launch-ros",  # in ros-base already; named, so it stays
     "sensor_msgs": "ros-jazzy-sensor-msgs",
@@ -40,6 +45,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "gpfrl_ros": "workspace",
     "khepera3": "workspace",
     "khepera_driver": "workspace",
+    "khepera_msgs": "workspace",
     "gpfrl_sim": "workspace",
     "gpfrl_bringup": "workspace",
 }
@@ -119,11 +125,12 @@ def test_every_pypi_package_is_pinned_as_in_requirements() -> None:
     assert all("--break-system-packages" in c for c in pip_runs)  # Ubuntu 24.04's PEP 668
 
 
-def test_every_exec_depend_is_installed_or_in_the_base_image() -> None:
+def test_every_exec_and_buildtool_depend_is_installed_or_in_the_base_image() -> None:
     apt = set(_installed("apt-get", "install"))
     pip = {spec.partition("==")[0] for spec in _installed("pip", "install")}
     for package in PACKAGES:
-        for dep in parse_package(REPO / "ros_ws" / "src" / package).exec_depends:
+        manifest = parse_package(REPO / "ros_ws" / "src" / package)
+        for dep in manifest.exec_depends + manifest.buildtool_depends:
             assert dep.name in APT_OF_KEY, f"{package}: no apt package known for {dep.name}"
             source = APT_OF_KEY[dep.name]
             assert source in (None, "workspace") or source in apt | pip, (package, dep.name)

@@ -1,6 +1,8 @@
 """The colcon packages (every package.xml under ros_ws/src, found, not listed): manifests,
 setup.py metadata, what the install space holds, and that each package.xml declares what the
-package imports and starts."""
+package imports and starts. The Python packages are ament_python; the interface packages
+(``*_msgs``) ament_cmake with rosidl, their messages importable and their definitions
+installed."""
 
 import ast
 import importlib.util
@@ -17,6 +19,10 @@ REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "ros_ws" / "src"
 INSTALL = REPO / "ros_ws" / "install"
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
+# Interface packages: ament_cmake + rosidl_generate_interfaces, no Python of their own.
+INTERFACES = sorted(p.parent.name for p in SRC.glob("*/msg") if p.parent.name in PACKAGES)
+# Keys that are no Python module: the rosidl runtime (type support libraries).
+NOT_A_MODULE = {"rosidl_default_runtime"}
 # Python modules under other rosdep keys (a pip-only key ends in -pip, as rosdep names them);
 # every other module is a ROS package of its own name (rclpy, std_msgs, gpfrl_core, ...).
 KEY_OF_MODULE = {
@@ -49,6 +55,13 @@ def test_manifest_matches_setup_py(package):
     manifest = parse_package(SRC / package)
     assert manifest.name == package
     assert manifest.package_format == 3
+    if package in INTERFACES:
+        assert manifest.get_build_type() == "ament_cmake"
+        assert "rosidl_interface_packages" in {g.name for g in manifest.member_of_groups}
+        assert {d.name for d in manifest.buildtool_depends} >= {"ament_cmake",
+                                                                "rosidl_default_generators"}
+        assert not (SRC / package / "setup.py").exists()
+        return
     assert manifest.get_build_type() == "ament_python"
     # The egg-info in the install space is what setup.py declared.
     (dist,) = metadata.distributions(path=[str(_site_packages(package))])
@@ -58,7 +71,7 @@ def test_manifest_matches_setup_py(package):
 @each_package
 def test_runtime_dependencies_are_in_the_environment(package):
     manifest = parse_package(SRC / package)
-    keys = {dep.name for dep in manifest.exec_depends} - NOT_ON_PYPI
+    keys = {dep.name for dep in manifest.exec_depends} - NOT_ON_PYPI - NOT_A_MODULE
     missing = sorted(k for k in keys if importlib.util.find_spec(MODULE_OF_KEY.get(k, k)) is None)
     assert not missing, f"{package} depends on {missing}, which requirements.txt does not bring"
 
@@ -180,3 +193,23 @@ def test_install_space_holds_the_package(package, tmp_path):
     module_file, share_dir = json.loads(out.stdout.splitlines()[-1])
     assert Path(module_file).is_relative_to(_site_packages(package) / package)
     assert Path(share_dir) == share / package
+
+
+@pytest.mark.parametrize("package", INTERFACES)
+def test_interface_packages_install_their_messages(package, tmp_path):
+    """Each message's definition is installed (the recorder writes it into MCAP schemas) and
+    its Python class serializes, in a fresh interpreter of the sourced environment."""
+    names = sorted(path.stem for path in (SRC / package / "msg").glob("*.msg"))
+    assert names
+    for name in names:
+        installed = INSTALL / package / "share" / package / "msg" / f"{name}.msg"
+        assert installed.read_bytes() == (SRC / package / "msg" / f"{name}.msg").read_bytes()
+    probe = (
+        "import importlib, sys; from rclpy.serialization import serialize_message as s; "
+        "m = importlib.import_module(sys.argv[1] + '.msg'); "
+        "print(sum(len(s(getattr(m, n)())) > 0 for n in sys.argv[2:]))"
+    )
+    out = subprocess.run([sys.executable, "-c", probe, package, *names], cwd=tmp_path,
+                         capture_output=True, text=True)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == str(len(names))

@@ -28,6 +28,8 @@ export VIRTUAL_ENV="$_gpfrl_root/.venv"
 _gpfrl_prepend PATH "$VIRTUAL_ENV/bin"
 # The ROS wheels install their share/ (message definitions, ament index) under the venv prefix.
 _gpfrl_prepend AMENT_PREFIX_PATH "$VIRTUAL_ENV"
+# ... and their CMake packages (ament_cmake, rosidl), which the interface package's build finds.
+_gpfrl_prepend CMAKE_PREFIX_PATH "$VIRTUAL_ENV"
 
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # DDS stays on this host unless the caller asks for more (e.g. ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET).

@@ -10,18 +10,21 @@ the graph has a serial line and DDS:
   :class:`~gpfrl_sim.khepera.protocol_server.ProtocolServer`, built from the same parameters,
   answering the encoded command lines;
 * the driver: its own cycle (:class:`khepera_driver.cycle.DriverCycle`: ``B`` at connect, then
-  per cycle ``N``, ``E``, the wheel speeds in m/s, the readings, and ``D`` with the answer in
-  whole firmware units) over :class:`ServerLink`, with the node's IR normalisation
-  (:func:`khepera3.robot.ir_proximity`, float32 as ``ir/proximity`` carries it);
+  per cycle ``N``, ``E``, the wheel speeds, the readings, each with the time its request was
+  sent, and ``D`` with the answer in whole firmware units) over :class:`ServerLink`, with the
+  node's IR normalisation (:func:`khepera3.robot.ir_proximity`, float32 as ``ir/proximity``
+  carries it) and its wheel speeds in rad/s (``joint_states``: m/s over the wheel radius);
 * the learning node: its task and :class:`~gpfrl_core.runner.Runner` (the first reading resets
-  the learner), each reading observed with the wheel speeds of the same cycle, as the node's
-  adapter does.
+  the learner), each reading observed with the wheel speeds of the same cycle (back in m/s:
+  rad/s times the wheel radius), as the node's adapter pairs them by stamp, and each command
+  answering its reading's stamp, as the adapter's ``wheel_cmd`` does.
 
 The seeds are the demo's: ``seed`` is the simulator's (sensor noise) and the learner's.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -36,7 +39,7 @@ from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import World, load_world
 from khepera3 import protocol
 from khepera3.protocol import IrReply, Reply
-from khepera3.robot import ir_proximity
+from khepera3.robot import WHEEL_RADIUS, ir_proximity
 from khepera_driver.client import KheperaCommands, LinkDown, LinkTimeout
 from khepera_driver.cycle import DriverCycle
 
@@ -67,8 +70,9 @@ class ServerLink(KheperaCommands):
     :class:`ProtocolServer` in this process: each request is the command line the serial
     client writes, answered at once; the reply is cut and parsed as the client does."""
 
-    def __init__(self, server: ProtocolServer) -> None:
+    def __init__(self, server: ProtocolServer, clock: Callable[[], float]) -> None:
         self.server = server
+        self.clock = clock  # sent_at is on it
         self._open = False
 
     @property
@@ -86,10 +90,13 @@ class ServerLink(KheperaCommands):
         when closed, :class:`LinkTimeout` for no reply, a ``ReplyError`` for a bad one."""
         if not self._open:
             raise LinkDown("the in-process link is not open")
+        sent_at = self.clock()
         replies = self.server.feed(command)  # whole lines, each with its CR LF
         if not replies:
             raise LinkTimeout(f"no reply to {command!r}")
-        return protocol.parse_reply(replies[0], expect)
+        reply = protocol.parse_reply(replies[0], expect)
+        self.sent_at = sent_at
+        return reply
 
     def write(self, command: bytes) -> None:
         """``command`` to the server, its reply dropped (as a port closed after it would)."""
@@ -101,18 +108,24 @@ class ServerLink(KheperaCommands):
 @dataclass
 class _Published:
     """What the driver's cycle reports (:class:`khepera_driver.cycle.CycleEvents`): the last
-    wheel_speed and ir/proximity messages' contents, and the log lines."""
+    joint_states and ir/proximity messages' contents and stamps (ns of the cycle's clock), and
+    the log lines."""
 
     full_scale: float
-    wheels: NDArray[np.float64] | None = None
+    wheels: NDArray[np.float64] | None = None  # rad/s, as joint_states carries them
+    wheels_stamp: int = -1
     proximity: NDArray[np.float32] | None = None
+    stamp: int = -1
     log: list[str] = field(default_factory=list)
 
-    def publish_speeds(self, left: float, right: float) -> None:
-        self.wheels = np.asarray([left, right], dtype=np.float64)
+    def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
+        self.wheels = np.asarray([left / WHEEL_RADIUS, right / WHEEL_RADIUS], dtype=np.float64)
+        self.wheels_stamp = round(sent_at * 1e9)
 
-    def publish_ir(self, ir: IrReply) -> None:
+    def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         self.proximity = ir_proximity(ir.values, self.full_scale)
+        self.stamp = round(sent_at * 1e9)
+        return self.stamp
 
     def controller_present(self) -> bool:
         return True  # the learner exists from the start
@@ -154,8 +167,8 @@ class KheperaInProcess:
         # khepera_driver: its cycle, on a clock of simulated time (the watchdog never fires
         # between a reading and its answer: they come at the same simulated instant)
         self.published = _Published(full_scale=s.ir_full_scale)
-        self.driver = DriverCycle(ServerLink(self.server), s, self.published,
-                                  clock=lambda: self.sim.time)  # fmt: skip
+        clock = lambda: self.sim.time  # noqa: E731
+        self.driver = DriverCycle(ServerLink(self.server, clock), s, self.published, clock)
         # gpfrl_node: the task file (the shipped one by default), the learner with the seed
         tf = task_file or load_task_file(task_file_path("khepera_avoidance"))
         if tf.task != "khepera_avoidance":
@@ -183,13 +196,17 @@ class KheperaInProcess:
         record = (self.sim.time, (float(pose[0]), float(pose[1]), float(pose[2])),
                   self.sim.collisions)  # fmt: skip
         # gpfrl_node: the adapter's observation (float32 readings as float64, the wheel
-        # speeds of the same cycle), the runner's step, the command on wheel_cmd
+        # speeds of the same cycle by stamp, in m/s), the runner's step, the command on
+        # wheel_cmd answering the reading's stamp
+        same_cycle = published.wheels is not None and published.wheels_stamp >= published.stamp
+        wheels = published.wheels * WHEEL_RADIUS if same_cycle else None
         observation = KheperaObservation(np.asarray(published.proximity, dtype=np.float64),
-                                         published.wheels)  # fmt: skip
+                                         wheels)  # fmt: skip
         step = self.runner.step(observation)
         if step.command is None:
             raise RuntimeError("the learner gave no command")  # the Khepera task never fails
-        self.driver.accept(float(step.command[0]), float(step.command[1]), "wheel_cmd")  # D
+        self.driver.accept(float(step.command[0]), float(step.command[1]), "wheel_cmd",
+                           published.stamp)  # D  # fmt: skip
         return Cycle(*record)
 
     def run(self, cycles: int) -> list[Cycle]:

@@ -6,10 +6,11 @@ rewards, failures and commands are the task's (``gpfrl_core.tasks``), the trials
 (``gpfrl_core.runner``); the node adds one adapter per task (``ADAPTERS``: topics, QoS and the
 conversion of messages to observations and of commands to messages):
 
-* ``khepera_avoidance``: ``ir/proximity`` (std_msgs/Float32MultiArray, normalised readings in
-  the driver's order, sensor-data QoS) and ``wheel_speed`` (std_msgs/Float64MultiArray, the
-  measured [left, right] m/s, for the progress reward) in, ``wheel_cmd``
-  (std_msgs/Float64MultiArray [left, right] in m/s, reliable) out, one command per reading;
+* ``khepera_avoidance``: ``ir/proximity`` (khepera_msgs/IrReadings, normalised readings in
+  the driver's order, sensor-data QoS) and ``joint_states`` (sensor_msgs/JointState, the
+  wheels' measured speeds, for the progress reward) in, each reading paired with the wheel
+  speeds of its own cycle by stamp; ``wheel_cmd`` (khepera_msgs/WheelCommand [left, right] in
+  m/s, reliable, stamped with the reading it answers) out, one command per reading;
 * ``cartpole``: ``cartpole/state`` (sensor_msgs/JointState, joints ``cart`` and ``pole``;
   reliable, transient-local as the plant publishes it) in,
   ``cartpole/force`` (std_msgs/Float64, N) out;
@@ -40,7 +41,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32MultiArray, Float64, Float64MultiArray, MultiArrayDimension, UInt64
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
 from gpfrl_core.config import ConfigError
 from gpfrl_core.learner import GPFRL, PolicyFileError
@@ -54,6 +55,8 @@ from gpfrl_core.tasks import (
     task_file_path,
 )
 from gpfrl_ros import ParameterError, declare, param, run
+from khepera3.robot import WHEEL_RADIUS
+from khepera_msgs.msg import IrReadings, WheelCommand
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # The plants' state and reference topics (gpfrl_sim's cartpole_sim, dc_motor_sim) are
@@ -97,30 +100,65 @@ class Adapter:
         raise NotImplementedError
 
 
+#: The wheels' joints on ``joint_states`` (the driver's names), [left, right].
+WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
+
+
+def stamp_ns(stamp: Any) -> int:
+    """A header stamp (builtin_interfaces/Time) in integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def wheel_speeds(msg: JointState, radius: float = WHEEL_RADIUS) -> np.ndarray | None:
+    """[left, right] m/s from the wheels' angular speeds (rad/s) times ``radius``; None when
+    a wheel is missing."""
+    names = list(msg.name)
+    if not all(j in names for j in WHEEL_JOINTS):
+        return None
+    index = [names.index(j) for j in WHEEL_JOINTS]
+    if max(index) >= len(msg.velocity):
+        return None
+    return np.asarray([msg.velocity[i] for i in index], dtype=np.float64) * radius
+
+
 class KheperaAdapter(Adapter):
-    """``ir/proximity`` (Float32MultiArray) and ``wheel_speed`` (Float64MultiArray [left,
-    right] m/s) in, sensor-data QoS; ``wheel_cmd`` (Float64MultiArray [left, right] m/s) out."""
+    """``ir/proximity`` (khepera_msgs/IrReadings) and ``joint_states`` (JointState: the
+    wheels, rad/s) in, sensor-data QoS; ``wheel_cmd`` (khepera_msgs/WheelCommand, m/s) out.
+
+    A reading is observed with the wheel speeds of its own cycle: the driver sends a cycle's
+    speed request after its reading's, so those speeds are stamped at or after the reading;
+    speeds stamped before it are an earlier cycle's, and the reading goes without (the task
+    keeps the last speeds it had). Each command carries the stamp of the reading it answers."""
 
     def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
         super().__init__(node, deliver)
-        self.pub = node.create_publisher(Float64MultiArray, "wheel_cmd", RELIABLE)
-        self.wheels: Any = None
-        # wheel_speed first: the executor serves ready subscriptions in the order they were
-        # created, and the driver publishes a cycle's speeds before its reading, so the
-        # reward of a reading uses the speeds of the same cycle.
-        node.create_subscription(Float64MultiArray, "wheel_speed", self.on_wheels,
+        self.pub = node.create_publisher(WheelCommand, "wheel_cmd", RELIABLE)
+        self.wheels: np.ndarray | None = None
+        self.wheels_stamp = -1  # ns
+        self.answering: Any = None  # the stamp of the reading being answered
+        # joint_states first: the executor serves ready subscriptions in the order they were
+        # created, and the driver publishes a cycle's speeds before its reading.
+        node.create_subscription(JointState, "joint_states", self.on_wheels,
                                  qos_profile_sensor_data)  # fmt: skip
-        node.create_subscription(Float32MultiArray, "ir/proximity", self.on_ir,
+        node.create_subscription(IrReadings, "ir/proximity", self.on_ir,
                                  qos_profile_sensor_data)  # fmt: skip
 
-    def on_wheels(self, msg: Float64MultiArray) -> None:
-        self.wheels = np.asarray(msg.data, dtype=np.float64)
+    def on_wheels(self, msg: JointState) -> None:
+        wheels = wheel_speeds(msg)
+        if wheels is not None:
+            self.wheels, self.wheels_stamp = wheels, stamp_ns(msg.header.stamp)
 
-    def on_ir(self, msg: Float32MultiArray) -> None:
-        self.deliver(KheperaObservation(np.asarray(msg.data, dtype=np.float64), self.wheels))
+    def on_ir(self, msg: IrReadings) -> None:
+        same_cycle = self.wheels_stamp >= stamp_ns(msg.header.stamp)
+        self.answering = msg.header.stamp
+        self.deliver(KheperaObservation(np.asarray(msg.proximity, dtype=np.float64),
+                                        self.wheels if same_cycle else None))  # fmt: skip
 
     def send(self, command: np.ndarray) -> None:
-        self.pub.publish(float_array(command, ("wheel",)))
+        msg = WheelCommand(left=float(command[0]), right=float(command[1]))
+        if self.answering is not None:
+            msg.header.stamp = self.answering
+        self.pub.publish(msg)
 
 
 class CartPoleAdapter(Adapter):

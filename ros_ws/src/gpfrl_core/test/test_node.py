@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import subprocess
+import time
 import uuid
 from pathlib import Path
 from typing import Any
@@ -26,26 +27,28 @@ def _start(ros_process: Any, ns: str, policy: Path, *params: str) -> Any:
 
 def _khepera_io(node_factory: Any, ns: str) -> tuple[Any, Any, list, list]:
     from rclpy.qos import qos_profile_sensor_data
-    from std_msgs.msg import Float32MultiArray, Float64MultiArray
+    from std_msgs.msg import Float64MultiArray
+
+    from khepera_msgs.msg import IrReadings, WheelCommand
 
     io = node_factory("khepera_io", namespace=ns)
     commands: list = []
     probabilities: list = []
-    io.create_subscription(Float64MultiArray, "wheel_cmd", commands.append, 10)
+    io.create_subscription(WheelCommand, "wheel_cmd", commands.append, 10)
     io.create_subscription(Float64MultiArray, "gpfrl/probabilities", probabilities.append, 10)
-    pub = io.create_publisher(Float32MultiArray, "ir/proximity", qos_profile_sensor_data)
+    pub = io.create_publisher(IrReadings, "ir/proximity", qos_profile_sensor_data)
     wait_for_subscriber(io, f"{ns}/ir/proximity")
     wait_for_publisher(io, f"{ns}/wheel_cmd")
     return io, pub, commands, probabilities
 
 
 def _feed(pub: Any, commands: list, readings: list[list[float]]) -> None:
-    from std_msgs.msg import Float32MultiArray
+    from khepera_msgs.msg import IrReadings
 
     for reading in readings:
         before = len(commands)
         wait_for(
-            lambda r=reading, n=before: pub.publish(Float32MultiArray(data=r)) or len(commands) > n,
+            lambda r=reading, n=before: pub.publish(IrReadings(proximity=r)) or len(commands) > n,
             timeout=10,
             what="a wheel command for the reading",
         )
@@ -68,10 +71,9 @@ def test_khepera_task_answers_each_reading_and_saves_its_policy(
     node.wait_for_output("task khepera_avoidance")
     _, pub, commands, probabilities = _khepera_io(node_factory, ns)
     _feed(pub, commands, _readings(20))
-    wheels = np.array([c.data for c in commands])
+    wheels = np.array([(c.left, c.right) for c in commands])
     assert wheels.shape[1] == 2 and np.all(np.isfinite(wheels))
     assert np.all(np.abs(wheels) <= 0.0833 + 1e-9)  # m/s, limited to max_wheel_speed
-    assert commands[-1].layout.dim[0].label == "wheel"
     wait_for(lambda: probabilities, what="gpfrl/probabilities")
     assert len(probabilities[-1].data) == 4
 
@@ -79,6 +81,59 @@ def test_khepera_task_answers_each_reading_and_saves_its_policy(
     learner = GPFRL.load(policy)  # written on SIGINT, complete
     assert learner.steps >= 15  # every reading after the first is a learning step
     assert not np.all(learner.w == 0.0)
+
+
+def test_khepera_readings_are_paired_with_their_cycle_s_speeds_and_answered_by_stamp(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    """A reading is observed with the wheel speeds stamped at or after it (its own cycle's:
+    the driver asks for them after the reading), never with an earlier cycle's, whatever
+    came last; each wheel_cmd carries the stamp of the reading it answers. Seen through the
+    progress reward (0.2 x measured forward speed / max on an empty reading)."""
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from khepera3.robot import WHEEL_RADIUS
+    from khepera_msgs.msg import IrReadings
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    node = _start(ros_process, ns, tmp_path / "policy.npz", "save_period:=0.0")
+    node.wait_for_output("task khepera_avoidance")
+    io, pub, commands, _ = _khepera_io(node_factory, ns)
+    rewards: list = []
+    io.create_subscription(Float64MultiArray, "gpfrl/reward", rewards.append, 10)
+    wheels = io.create_publisher(JointState, "joint_states", qos_profile_sensor_data)
+    wait_for_subscriber(io, f"{ns}/joint_states")
+    vmax = 0.0833
+
+    def stamped(msg: Any, seconds: float) -> Any:
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(seconds), round(seconds % 1 * 1e9)
+        return msg
+
+    def cycle(reading_at: float, speeds_at: float | None, speed: float) -> float:
+        """Speeds (m/s, both wheels) stamped ``speeds_at``, then an empty reading stamped
+        ``reading_at``: the reward of the step it makes."""
+        if speeds_at is not None:
+            omega = speed / WHEEL_RADIUS
+            wheels.publish(stamped(JointState(name=["left_wheel_joint", "right_wheel_joint"],
+                                              velocity=[omega, omega]), speeds_at))  # fmt: skip
+            time.sleep(0.2)
+        n = len(commands)
+        reading = stamped(IrReadings(proximity=[0.0] * 11), reading_at)
+        pub.publish(reading)
+        wait_for(lambda: len(commands) > n and len(rewards) > n, timeout=10, what="the answer")
+        assert len(commands) == n + 1
+        assert commands[-1].header.stamp == reading.header.stamp  # answers this reading
+        return float(np.mean(rewards[-1].data))
+
+    cycle(1.0, None, 0.0)  # the first reading resets the learner
+    assert cycle(2.0, 2.01, vmax) == pytest.approx(0.2)  # its own cycle's speeds
+    # Speeds stamped before the reading are an earlier cycle's: not this reading's, though
+    # they came last; the task keeps the speeds it had.
+    assert cycle(3.5, 3.0, -vmax) == pytest.approx(0.2)
+    assert cycle(4.0, 4.01, -vmax) == pytest.approx(-0.2)  # its own: backward, -0.2
+    node.stop()
 
 
 def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(

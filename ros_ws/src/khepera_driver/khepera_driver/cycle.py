@@ -7,7 +7,9 @@ at ``rate_hz``, hands it the wheel commands (:meth:`~DriverCycle.accept`), and p
 what it reports through :class:`CycleEvents`.
 
 One step, with the link open: read the IR readings (``N``) and the wheel speeds (``E``),
-report the speeds (m/s) then the readings, then send the wheel command (``D``). The command is
+report the speeds (m/s) then the readings, each with the time its request was sent (the link's
+``sent_at``: a reply is only ever the answer to the request just sent, see
+:class:`~khepera_driver.client.KheperaClient`), then send the wheel command (``D``). The command is
 the latest accepted one (each wheel clamped to ``max_wheel_speed``), or a stop when it is older
 than ``command_timeout`` (the watchdog). Three steps in a row without any reply close the link;
 a closed link is reopened after a back-off that starts at :data:`FIRST_BACKOFF` and doubles up
@@ -20,9 +22,12 @@ no longer supervises.
 
 Lock-step (``lockstep``): no step before the controller exists; after the readings no ``D``,
 the step waits for the command answering them: :meth:`~DriverCycle.accept` sends it at once
-and the next step reads again. An answer later than ``command_timeout`` is given up on: the
-wheels get a stop (counted in ``lockstep_timeouts``) and the cycle goes on. :meth:`close`
-sends ``D,0,0`` and closes the link.
+and the next step reads again. A command says which reading it answers by that reading's
+stamp (what :meth:`CycleEvents.publish_ir` returned); one answering an earlier reading is
+stale: it is refused (counted in ``stale_commands``), never taken as the answer to a later
+reading. A command without a stamp answers whichever reading is awaiting one. An answer later
+than ``command_timeout`` is given up on: the wheels get a stop (counted in
+``lockstep_timeouts``) and the cycle goes on. :meth:`close` sends ``D,0,0`` and closes the link.
 """
 
 from __future__ import annotations
@@ -52,6 +57,9 @@ class Link(Protocol):
     The requests raise :class:`~khepera_driver.client.LinkTimeout`, a
     :class:`~khepera3.protocol.ReplyError` or :class:`~khepera_driver.client.LinkDown`.
     """
+
+    #: When the request of the last reply was sent (the cycle's clock).
+    sent_at: float
 
     @property
     def is_open(self) -> bool: ...
@@ -85,11 +93,13 @@ class CycleSettings(Protocol):
 class CycleEvents(Protocol):
     """What the cycle reports (the node publishes and logs it)."""
 
-    def publish_speeds(self, left: float, right: float) -> None:
-        """The wheel speeds the robot reports, m/s."""
+    def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
+        """The wheel speeds the robot reports, m/s, and when their request was sent (the
+        cycle's clock)."""
 
-    def publish_ir(self, ir: IrReply) -> None:
-        """The raw IR readings."""
+    def publish_ir(self, ir: IrReply, sent_at: float) -> int:
+        """The raw IR readings and when their request was sent (the cycle's clock); returns
+        the reading's stamp (ns), which a command answering it carries."""
 
     def controller_present(self) -> bool:
         """Lock-step: whether a controller (a wheel command publisher) exists."""
@@ -118,14 +128,15 @@ class DriverCycle:
         self.backoff = FIRST_BACKOFF  # s, the wait after the next link failure
         self.last_error = ""
         self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0,
-                       "lockstep_timeouts": 0}  # fmt: skip
+                       "lockstep_timeouts": 0, "stale_commands": 0}  # fmt: skip
         self._command_time = -math.inf  # clock() when the command arrived
         self._stopped_by_watchdog = True
         self._next_connect = -math.inf
         self._silent_cycles = 0
         self._cycle_times: deque[float] = deque()
-        # lock-step: clock() when the reading now awaiting its command was reported
+        # lock-step: clock() when the reading now awaiting its command was reported, its stamp
         self._awaiting_since: float | None = None
+        self._awaited_stamp: int | None = None
         self._controller_seen = False
         self._warned: dict[str, float] = {}
         self._io = threading.Lock()  # one user of the link at a time (step, accept, close)
@@ -150,11 +161,18 @@ class DriverCycle:
         self.counts["rejected_commands"] += 1
         self._warn(f"reject {source}", f"{source}: {why}")
 
-    def accept(self, left: float, right: float, source: str) -> None:
+    def accept(self, left: float, right: float, source: str, answers: int | None = None) -> None:
         """A wheel command (m/s) from ``source``: clamped, it is the one to send from now on;
-        in lock-step it answers the reading awaiting one and is sent at once."""
+        in lock-step it answers the reading awaiting one and is sent at once. ``answers``: the
+        stamp of the reading it answers (None: unstamped); in lock-step a command answering
+        any other reading than the one awaiting an answer is stale, and refused."""
         if not (math.isfinite(left) and math.isfinite(right)):
             self.reject(source, f"refused non-finite wheel command [{left}, {right}]")
+            return
+        if self.settings.lockstep and answers is not None and answers != self._awaited_stamp:
+            self.counts["stale_commands"] += 1
+            self._warn(f"stale {source}", f"{source}: refused a command answering an earlier "
+                       "reading (lockstep)")  # fmt: skip
             return
         limit = self.settings.max_wheel_speed
         self.command = (max(-limit, min(limit, left)), max(-limit, min(limit, right)))
@@ -162,7 +180,7 @@ class DriverCycle:
         if self._awaiting_since is not None:
             with self._io:
                 if not self._closed and self.link.is_open:
-                    self._awaiting_since = None
+                    self._awaiting_since = self._awaited_stamp = None
                     self._send_command_or_close()
 
     def wheel_command_units(self) -> tuple[int, int]:
@@ -246,7 +264,7 @@ class DriverCycle:
             return False
         if self.clock() - self._awaiting_since <= timeout:
             return True  # the controller has not answered yet
-        self._awaiting_since = None
+        self._awaiting_since = self._awaited_stamp = None
         self.counts["lockstep_timeouts"] += 1
         self._warn("lockstep", f"lockstep: no command within {timeout:g} s of a reading: "
                    "sending a stop")  # fmt: skip
@@ -276,7 +294,7 @@ class DriverCycle:
     def _step_locked(self) -> None:
         s = self.settings
         if not self.link.is_open:
-            self._awaiting_since = None
+            self._awaiting_since = self._awaited_stamp = None
             if self.clock() >= self._next_connect:
                 self._connect()
             return
@@ -288,20 +306,21 @@ class DriverCycle:
                 # Both requests before reporting, the speeds first: a controller that reads
                 # both topics has the speeds of the motion made by the time the reading comes.
                 ir = self.link.read_ir()
+                ir_sent = self.link.sent_at
                 replies += 1
                 speeds = self.link.read_speeds()
                 replies += 1
                 f = self.units_per_m_s
-                self.events.publish_speeds(
-                    units_to_speed(speeds.left, f), units_to_speed(speeds.right, f)
-                )
+                self.events.publish_speeds(units_to_speed(speeds.left, f),
+                                           units_to_speed(speeds.right, f),
+                                           self.link.sent_at)  # fmt: skip
             except (LinkTimeout, ReplyError) as error:
                 self.last_error = str(error)
                 self._warn("request", f"{error}")
-            if replies:
-                self.events.publish_ir(ir)
+            stamp = self.events.publish_ir(ir, ir_sent) if replies else None
             if s.lockstep and replies:
                 self._awaiting_since = self.clock()  # D goes with the answer
+                self._awaited_stamp = stamp
             elif self._send_command():
                 replies += 1
         except LinkDown as error:

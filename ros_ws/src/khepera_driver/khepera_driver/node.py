@@ -3,15 +3,20 @@
 The node is the wiring: parameters, topics, messages, diagnostics. The cycle itself
 (:class:`~khepera_driver.cycle.DriverCycle`: request scheduling, watchdog, lock-step,
 reconnection) has no ROS in it. Every cycle (``rate_hz``) it reads the IR proximity readings
-(``N``) and the wheel speeds (``E``), publishes them in SI units, and sends the latest wheel
-command (``D``), or a stop when none arrived within ``command_timeout``. A lost link is
+(``N``) and the wheel speeds (``E``), publishes them in SI units, each stamped with the time
+its request was sent (``ir/proximity``: khepera_msgs/IrReadings, ``ir/<name>``:
+sensor_msgs/Range, ``joint_states``: sensor_msgs/JointState of the two wheels, rad/s), and
+sends the latest wheel command (``D``; ``wheel_cmd``: khepera_msgs/WheelCommand, or
+``cmd_vel``), or a stop when none arrived within ``command_timeout``. A lost link is
 reported on ``/diagnostics`` and reopened with backoff; the wheels are stopped on shutdown,
 before the port closes.
 
 With ``lockstep`` the cycle waits for the controller: it starts once ``wheel_cmd`` (or
 ``cmd_vel``) has a publisher, and after each reading it sends ``D`` only when the command
 answering that reading arrives (a stop if none does within ``command_timeout``), and only then
-starts the next cycle. Against the simulator in ``step_on_request`` mode, which advances one
+starts the next cycle. A ``wheel_cmd`` answers the reading whose stamp its header carries: one
+answering an earlier reading is refused as stale (a zero stamp, or ``cmd_vel``, answers the
+reading awaiting an answer). Against the simulator in ``step_on_request`` mode, which advances one
 control period per ``N``, this makes a run independent of the timing of the processes: the
 same seeds give the same run. The protocol and the robot's units: ``docs/khepera3.md``.
 
@@ -21,23 +26,34 @@ same seeds give the same run. The protocol and the robot's units: ``docs/khepera
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
+from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from sensor_msgs.msg import Range
-from std_msgs.msg import Float32MultiArray, Float64MultiArray, MultiArrayDimension
+from sensor_msgs.msg import JointState, Range
 
 from gpfrl_ros import declare, param, run
 from khepera3 import robot
 from khepera3.protocol import IrReply
 from khepera_driver.client import KheperaClient, LinkStats
 from khepera_driver.cycle import DriverCycle
+from khepera_msgs.msg import IrReadings, WheelCommand
 
 DIAGNOSTICS_PERIOD = 1.0  # s
+BASE_FRAME = "base_link"  # frame_id of ir/proximity
+#: The wheels' joint names on joint_states (the convention of differential-drive robots).
+WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
+
+
+def stamp_nanoseconds(stamp: TimeMsg) -> int:
+    """A header stamp as integer nanoseconds (how a command names the reading it answers)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 @dataclass(frozen=True)
@@ -64,7 +80,8 @@ class DriverSettings:
         robot.WHEEL_BASE, "m between the wheels (cmd_vel conversion)", above=0.0
     )
     wheel_radius: float = param(
-        robot.WHEEL_RADIUS, "m (wheel angular speeds on /diagnostics)", above=0.0
+        robot.WHEEL_RADIUS, "m (wheel angular speeds on joint_states and /diagnostics)",
+        above=0.0,
     )
     ir_frame_prefix: str = param("ir_", "frame id of IR sensor <name> is <prefix><name>")
     reconnect_max_interval: float = param(
@@ -87,19 +104,15 @@ class KheperaDriver(Node):
 
         sensor_qos = qos_profile_sensor_data
         command_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.proximity_pub = self.create_publisher(Float32MultiArray, "ir/proximity", sensor_qos)
+        self.proximity_pub = self.create_publisher(IrReadings, "ir/proximity", sensor_qos)
         self.range_pubs = [
             self.create_publisher(Range, f"ir/{name}", sensor_qos) for name in robot.IR_NAMES
         ]
-        self.speed_pub = self.create_publisher(Float64MultiArray, "wheel_speed", sensor_qos)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", sensor_qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Float64MultiArray, "wheel_cmd", self._on_wheel_cmd, command_qos)
+        self.create_subscription(WheelCommand, "wheel_cmd", self._on_wheel_cmd, command_qos)
         self.create_subscription(Twist, "cmd_vel", self._on_cmd_vel, command_qos)
 
-        self._proximity_layout = [
-            MultiArrayDimension(label=",".join(robot.IR_NAMES), size=robot.N_IR, stride=robot.N_IR)
-        ]
-        self._speed_layout = [MultiArrayDimension(label="left,right", size=2, stride=2)]
         self._ranges = [self._range_template(i) for i in range(robot.N_IR)]
 
         self.timer = self.create_timer(1.0 / s.rate_hz, self.cycle.step)
@@ -112,11 +125,9 @@ class KheperaDriver(Node):
 
     # --- commands in -----------------------------------------------------------------------------
 
-    def _on_wheel_cmd(self, msg: Float64MultiArray) -> None:
-        if len(msg.data) != 2:
-            self.cycle.reject("wheel_cmd", f"needs [left, right], got {len(msg.data)} values")
-            return
-        self.cycle.accept(float(msg.data[0]), float(msg.data[1]), "wheel_cmd")
+    def _on_wheel_cmd(self, msg: WheelCommand) -> None:
+        answers = stamp_nanoseconds(msg.header.stamp) or None  # zero: not an answer
+        self.cycle.accept(float(msg.left), float(msg.right), "wheel_cmd", answers)
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         v, w = float(msg.linear.x), float(msg.angular.z)
@@ -145,23 +156,32 @@ class KheperaDriver(Node):
         msg.max_range = robot.IR_USEFUL_RANGE
         return msg
 
-    def publish_ir(self, ir: IrReply) -> None:
-        stamp = self.get_clock().now().to_msg()
+    def stamp(self, sent_at: float) -> TimeMsg:
+        """The node's clock at ``sent_at`` (``time.monotonic()``, the client's clock): now,
+        less the time since."""
+        age = max(0.0, time.monotonic() - sent_at)
+        return (self.get_clock().now() - Duration(nanoseconds=round(age * 1e9))).to_msg()
+
+    def publish_ir(self, ir: IrReply, sent_at: float) -> int:
+        stamp = self.stamp(sent_at)
         scale = self.settings.ir_full_scale
-        proximity = Float32MultiArray()
-        proximity.layout.dim = self._proximity_layout
-        proximity.data = robot.ir_proximity(ir.values, scale).tolist()
-        self.proximity_pub.publish(proximity)
+        readings = IrReadings(names=list(robot.IR_NAMES), raw=list(ir.values),
+                              robot_stamp=ir.timestamp)  # fmt: skip
+        readings.header.stamp = stamp
+        readings.header.frame_id = BASE_FRAME
+        readings.proximity = robot.ir_proximity(ir.values, scale).tolist()
+        self.proximity_pub.publish(readings)
         for publisher, msg, raw in zip(self.range_pubs, self._ranges, ir.values, strict=True):
             msg.header.stamp = stamp
             msg.range = robot.ir_distance(raw)
             publisher.publish(msg)
+        return stamp_nanoseconds(stamp)
 
-    def publish_speeds(self, left: float, right: float) -> None:
-        msg = Float64MultiArray()
-        msg.layout.dim = self._speed_layout
-        msg.data = [left, right]
-        self.speed_pub.publish(msg)
+    def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
+        radius = self.settings.wheel_radius
+        msg = JointState(name=list(WHEEL_JOINTS), velocity=[left / radius, right / radius])
+        msg.header.stamp = self.stamp(sent_at)
+        self.joint_pub.publish(msg)
 
     def _publish_diagnostics(self) -> None:
         s, st, cycle = self.settings, self.stats, self.cycle
@@ -196,12 +216,14 @@ class KheperaDriver(Node):
             "retries": str(st.retries),
             "link failures": str(st.link_downs),
             "junk bytes": str(st.junk_bytes),
+            "late lines drained": str(st.late_lines),
             "connects": str(counts["connects"]),
             "cycles": str(counts["cycles"]),
             "rejected commands": str(counts["rejected_commands"]),
             "watchdog stops": str(counts["watchdog_stops"]),
             "lockstep": str(s.lockstep).lower(),
             "lockstep timeouts": str(counts["lockstep_timeouts"]),
+            "stale commands": str(counts["stale_commands"]),
             "last error": cycle.last_error,
         }
         left, right = cycle.command

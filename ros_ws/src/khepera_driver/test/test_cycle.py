@@ -2,8 +2,9 @@
 
 What a user relies on: the watchdog stops the wheels ``command_timeout`` after the last
 command; a lost link is retried after 0.1, 0.2, 0.4, ... s up to ``reconnect_max_interval``;
-in lock-step each reading waits for its answer (and gets a stop when none comes); the wheels
-get ``D,0,0`` before the link closes.
+in lock-step each reading waits for its answer (and gets a stop when none comes), and an
+answer to an earlier reading is refused; each reading and wheel speed is reported with the
+time its request was sent; the wheels get ``D,0,0`` before the link closes.
 """
 
 from __future__ import annotations
@@ -46,6 +47,8 @@ class FakeLink:
         self.firmware_reply = Firmware(3, 0)
         self.sent: list[str] = []
         self.opened_at: list[float] = []
+        self.round_trip = 0.0  # s each request takes (the clock moves on by it)
+        self.sent_at = float("nan")
 
     def open(self) -> None:
         self.opened_at.append(self.clock())
@@ -59,12 +62,15 @@ class FakeLink:
     def _request(self, line: str) -> None:
         assert self.is_open
         self.sent.append(line)
+        sent_at = self.clock()
+        self.clock.advance(self.round_trip)
         if self.broken:
             raise LinkDown("EIO")
         if self.silent:
             raise LinkTimeout("no reply")
         if self.garbage:
             raise WrongFieldCount("reply 'n' needs 12 fields, got 3", b"n,1,2")
+        self.sent_at = sent_at
 
     def firmware(self) -> Firmware:
         self._request("B")
@@ -102,14 +108,19 @@ class Events:
     controller: bool = True
     speeds: list[tuple[float, float]] = field(default_factory=list)
     readings: list[IrReply] = field(default_factory=list)
+    speeds_sent: list[float] = field(default_factory=list)  # when each request was sent
+    readings_sent: list[float] = field(default_factory=list)
     infos: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
-    def publish_speeds(self, left: float, right: float) -> None:
+    def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
         self.speeds.append((left, right))
+        self.speeds_sent.append(sent_at)
 
-    def publish_ir(self, ir: IrReply) -> None:
+    def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         self.readings.append(ir)
+        self.readings_sent.append(sent_at)
+        return round(sent_at * 1e9)  # the stamp (ns) a command answering it carries
 
     def controller_present(self) -> bool:
         return self.controller
@@ -278,6 +289,42 @@ def test_lockstep_waits_for_a_controller_then_for_each_answer() -> None:
     cycle.step()
     assert link.sent[-2:] == ["N", "E"]
     assert cycle.counts["lockstep_timeouts"] == 0
+
+
+def test_each_report_carries_the_time_its_request_was_sent() -> None:
+    cycle, link, events, clock = make()
+    link.round_trip = 0.12  # Bluetooth
+    start = clock()
+    cycle.step()  # N at start, E at start + 0.12, D at start + 0.24
+    assert link.sent == ["N", "E", "D,0,0"]
+    assert events.readings_sent == [start]
+    assert events.speeds_sent == [pytest.approx(start + 0.12)]
+    clock.advance(0.05)
+    cycle.step()
+    assert events.readings_sent[-1] == pytest.approx(start + 0.41)
+
+
+def test_lockstep_refuses_an_answer_to_another_reading() -> None:
+    """A command names the reading it answers by its stamp: one naming an earlier reading
+    (late: its reading was given up on) is stale, refused, and never sent; an unstamped
+    command answers whichever reading awaits one."""
+    cycle, link, events, clock = make(lockstep=True, command_timeout=0.3)
+    cycle.step()
+    first = round(events.readings_sent[-1] * 1e9)
+    clock.advance(0.31)
+    cycle.step()  # no answer in time: a stop, then the next reading
+    assert link.sent == ["N", "E", "D,0,0", "N", "E"]
+    second = round(events.readings_sent[-1] * 1e9)
+    cycle.accept(0.1, 0.1, "wheel_cmd", answers=first)  # the first reading's, too late
+    assert link.sent[-1] == "E" and cycle.counts["stale_commands"] == 1
+    assert "earlier reading" in events.warnings[-1]
+    cycle.accept(0.01, 0.01, "wheel_cmd", answers=second)  # the awaited reading's
+    assert link.sent[-1] == f"D,{round(0.01 * V3)},{round(0.01 * V3)}"
+    cycle.accept(0.02, 0.02, "wheel_cmd", answers=second)  # answered already: none awaited
+    assert cycle.counts["stale_commands"] == 2
+    cycle.step()
+    cycle.accept(0.03, 0.03, "cmd_vel")  # unstamped: answers the reading awaiting one
+    assert link.sent[-3:] == ["N", "E", f"D,{round(0.03 * V3)},{round(0.03 * V3)}"]
 
 
 def test_lockstep_sends_a_stop_when_no_answer_comes_within_command_timeout() -> None:

@@ -59,8 +59,9 @@ class Listener:
     def __init__(self, node: Any) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import qos_profile_sensor_data
-        from sensor_msgs.msg import Range
-        from std_msgs.msg import Float32MultiArray, Float64MultiArray
+        from sensor_msgs.msg import JointState, Range
+
+        from khepera_msgs.msg import IrReadings
 
         self.node = node
         self.proximity: list[Any] = []
@@ -68,8 +69,8 @@ class Listener:
         self.ranges: dict[str, list[Any]] = {name: [] for name in robot.IR_NAMES}
         self.diagnostics: list[dict[str, str]] = []
         sensor = qos_profile_sensor_data
-        node.create_subscription(Float32MultiArray, "ir/proximity", self.proximity.append, sensor)
-        node.create_subscription(Float64MultiArray, "wheel_speed", self.speeds.append, sensor)
+        node.create_subscription(IrReadings, "ir/proximity", self.proximity.append, sensor)
+        node.create_subscription(JointState, "joint_states", self.speeds.append, sensor)
         for name in robot.IR_NAMES:
             node.create_subscription(Range, f"ir/{name}", self.ranges[name].append, sensor)
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
@@ -88,7 +89,7 @@ class Listener:
 
         def seen() -> Any:
             for msg in self.proximity[start:]:
-                if list(msg.data) == pytest.approx(want, rel=1e-6):
+                if list(msg.proximity) == pytest.approx(want, rel=1e-6):
                     return msg
             return None
 
@@ -104,24 +105,29 @@ def listener(node_factory: Any) -> Listener:
 def commander(node_factory: Any) -> Any:
     from geometry_msgs.msg import Twist
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import Float64MultiArray
+
+    from khepera_msgs.msg import WheelCommand
 
     node = node_factory("commander")
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-    node.wheel_cmd = node.create_publisher(Float64MultiArray, "wheel_cmd", qos)
+    node.wheel_cmd = node.create_publisher(WheelCommand, "wheel_cmd", qos)
     node.cmd_vel = node.create_publisher(Twist, "cmd_vel", qos)
     return node
 
 
-def wheel_cmd(left: float, right: float) -> Any:
-    from std_msgs.msg import Float64MultiArray
+def wheel_cmd(left: float, right: float, answers: Any = None) -> Any:
+    """A wheel_cmd (m/s); ``answers``: the stamp of the reading it answers (None: unstamped)."""
+    from khepera_msgs.msg import WheelCommand
 
-    return Float64MultiArray(data=[left, right])
+    msg = WheelCommand(left=left, right=right)
+    if answers is not None:
+        msg.header.stamp = answers
+    return msg
 
 
 def command_until(commander: Any, msg: Any, predicate: Callable[[], Any], what: str) -> Any:
     """Publish ``msg`` on wheel_cmd (or cmd_vel for a Twist) until ``predicate`` holds."""
-    publisher = commander.wheel_cmd if hasattr(msg, "data") else commander.cmd_vel
+    publisher = commander.wheel_cmd if hasattr(msg, "left") else commander.cmd_vel
     wait_for_subscriber(commander, publisher.topic_name)
     return wait_for(lambda: publisher.publish(msg) or predicate(), 10.0, 0.02, what)
 
@@ -134,9 +140,10 @@ def test_published_values_match_the_peers_lines(start_driver, peer, listener) ->
     start_driver()
     wait_for_publisher(listener.node, "ir/proximity")
     msg = listener.wait_proximity(IR)
-    assert [d.label for d in msg.layout.dim] == [",".join(robot.IR_NAMES)]
-    assert msg.layout.dim[0].size == 11
-    assert msg.data[5] == 1.0  # 4095 / 4000, clamped
+    assert list(msg.names) == list(robot.IR_NAMES)
+    assert list(msg.raw) == IR and msg.header.frame_id == "base_link"
+    assert msg.proximity[5] == 1.0  # 4095 / 4000, clamped
+    assert msg.robot_stamp >= 1  # the peer's counter: one per N
 
     wait_for(lambda: all(listener.ranges.values()), what="a Range on every ir/<sensor>")
     for name, raw in zip(robot.IR_NAMES, IR, strict=True):
@@ -154,13 +161,79 @@ def test_published_values_match_the_peers_lines(start_driver, peer, listener) ->
     assert listener.ranges["right_45"][-1].range == pytest.approx(0.0)  # 4095: touching
     assert listener.ranges["front_left"][-1].range == pytest.approx(0.0495, abs=1e-6)  # 420
 
-    wait_for(lambda: listener.speeds, what="wheel_speed")
-    assert list(listener.speeds[-1].data) == pytest.approx([0.1, -0.05])
-    assert [d.label for d in listener.speeds[-1].layout.dim] == ["left,right"]
+    wait_for(lambda: listener.speeds, what="joint_states")
+    joints = listener.speeds[-1]
+    assert list(joints.name) == ["left_wheel_joint", "right_wheel_joint"]
+    radius = robot.WHEEL_RADIUS  # rad/s: m/s over the wheel radius
+    assert list(joints.velocity) == pytest.approx([0.1 / radius, -0.05 / radius])
 
     # The next reading is published as it comes.
     peer.ir = [100] * 11
     listener.wait_proximity([100] * 11)
+
+
+def seconds_monotonic(stamp: Any) -> float:
+    """A header stamp of the node's (system) clock as ``time.monotonic()`` seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9 - (time.time() - time.monotonic())
+
+
+def arrivals(peer: KheperaPeer, letter: bytes) -> list[float]:
+    """When the peer received each command line starting with ``letter``, in order."""
+    return [t for t, line in zip(peer.received_at, peer.received, strict=True)
+            if line[:1] == letter]  # fmt: skip
+
+
+def test_stamps_are_the_times_the_requests_were_sent(start_driver, peer, listener) -> None:
+    """With 0.1 s of latency, each reading is stamped with the time its N was sent (the
+    peer's arrival time of the N whose counter it carries), not the time it was published,
+    and so are its ir/<sensor> ranges; each joint_states with the time of an E."""
+    peer.latency = 0.1
+    start_driver(rate_hz=5.0, request_timeout=0.25)
+    wait_for(lambda: len(listener.proximity) >= 5 and len(listener.speeds) >= 5, 10.0,
+             what="five readings and wheel speeds")  # fmt: skip
+    n_at, e_at = arrivals(peer, b"N"), arrivals(peer, b"E")
+    worst = 0.0
+    for msg in listener.proximity:
+        off = seconds_monotonic(msg.header.stamp) - n_at[msg.robot_stamp - 1]
+        worst = max(worst, abs(off))
+    for msg in listener.speeds:
+        worst = max(worst, min(abs(seconds_monotonic(msg.header.stamp) - t) for t in e_at))
+    print(f"largest stamp - arrival at the peer: {worst * 1000:.2f} ms")
+    assert worst < 0.02  # the latency is 0.1 s: a publication-time stamp would be off by it
+    stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in listener.proximity}
+    for name in robot.IR_NAMES:  # each sensor's range has its reading's stamp
+        assert {(m.header.stamp.sec, m.header.stamp.nanosec) for m in listener.ranges[name]} \
+            <= stamps | {(0, 0)}
+
+
+def test_a_late_reply_is_never_published_as_a_later_request_s(
+    start_driver, peer, listener
+) -> None:
+    """A robot whose replies take 0.3 s at times against a request_timeout of 0.25 s: each
+    late reply is drained, and every reading published is the reply to the N sent at its
+    stamp (the nearest N to the stamp is the one whose counter it carries), none one
+    request old."""
+    node = start_driver(rate_hz=20.0, request_timeout=0.25)
+    listener.wait_proximity(IR)
+    end = time.monotonic() + 6.0
+    while time.monotonic() < end:  # 0.3 s of latency for 1 s, none for 0.5 s
+        peer.latency = 0.3 if (end - time.monotonic()) % 1.5 > 0.5 else 0.0
+        time.sleep(0.01)
+    peer.latency = 0.0
+    time.sleep(0.5)
+    n_at = arrivals(peer, b"N")
+    published = [m for m in listener.proximity if m.robot_stamp <= len(n_at)]
+    for msg in published:
+        stamp = seconds_monotonic(msg.header.stamp)
+        nearest = min(range(len(n_at)), key=lambda i: abs(n_at[i] - stamp))
+        assert nearest + 1 == msg.robot_stamp, (
+            f"reading {msg.robot_stamp} stamped {stamp - n_at[msg.robot_stamp - 1]:+.3f} s "
+            f"from its N, as the answer to N {nearest + 1}"
+        )
+    late = node.stats.late_lines
+    print(f"{len(published)} readings, all fresh; {late} late lines drained, "
+          f"{node.stats.timeouts} timeouts")  # fmt: skip
+    assert late >= 3 and len(published) >= 20
 
 
 def test_diagnostics_report_the_link(start_driver, listener) -> None:
@@ -201,16 +274,15 @@ def test_wheel_commands_reach_the_peer_in_firmware_units(
 
 def test_cmd_vel_clamping_and_refused_commands(start_driver, peer, commander) -> None:
     from geometry_msgs.msg import Twist
-    from std_msgs.msg import Float64MultiArray
 
     node = start_driver(command_timeout=5.0)
     twist = Twist()
     twist.linear.x, twist.angular.z = 0.1, 0.5  # wheels 0.1 -+ 0.5 * 0.08841 / 2
     command_until(commander, twist, lambda: peer.wheels == (17038, 26706), "cmd_vel")
     command_until(commander, wheel_cmd(1.0, -1.0), lambda: peer.wheels == (43744, -43744), "clamp")
-    for bad in ([math.nan, 0.1], [0.1, math.inf], [0.1]):
-        commander.wheel_cmd.publish(Float64MultiArray(data=bad))
-    wait_for(lambda: node.cycle.counts["rejected_commands"] == 3, what="three refused commands")
+    for bad in ((math.nan, 0.1), (0.1, math.inf)):
+        commander.wheel_cmd.publish(wheel_cmd(*bad))
+    wait_for(lambda: node.cycle.counts["rejected_commands"] == 2, what="two refused commands")
     time.sleep(0.1)  # a few cycles: the refused commands must not have reached the robot
     assert peer.wheels == (43744, -43744)
 
@@ -230,35 +302,43 @@ def test_watchdog_stops_the_wheels(start_driver, peer, commander) -> None:
 def test_lockstep_answers_each_reading_with_its_own_command(
     start_driver, peer, node_factory
 ) -> None:
-    """A controller that takes 60 ms per reading: in lock-step every D carries the answer to
-    the N just before it, and the next N waits for it (the free-running driver would send the
-    stale command at 50 Hz)."""
+    """A controller that takes 60 ms per reading and answers with the reading's stamp: in
+    lock-step every D carries the answer to the N just before it, and the next N waits for
+    it (the free-running driver would send the stale command at 50 Hz). The same answer
+    sent again 10 ms later names a reading no longer awaiting one: it is refused as stale
+    and never reaches the robot."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-    from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+    from khepera_msgs.msg import IrReadings, WheelCommand
 
     node = start_driver(lockstep=True, command_timeout=5.0)
     time.sleep(0.5)
     assert peer.commands("B") and not peer.commands("N")  # no cycle without a controller
 
     controller = node_factory("slow_controller")
-    readings: list[float] = []
+    readings: list[tuple[float, Any]] = []
     answered = [0]
+    again: list[tuple[float, Any]] = []
     controller.create_subscription(
-        Float32MultiArray, "ir/proximity", lambda m: readings.append(time.monotonic()),
+        IrReadings, "ir/proximity", lambda m: readings.append((time.monotonic(), m.header.stamp)),
         qos_profile_sensor_data,
     )  # fmt: skip
     pub = controller.create_publisher(
-        Float64MultiArray, "wheel_cmd", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        WheelCommand, "wheel_cmd", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     )
 
     def answer() -> None:  # the k-th reading is answered with k mm/s, 60 ms after it came
         k = answered[0]
-        if len(readings) > k and time.monotonic() - readings[k] >= 0.06:
+        if len(readings) > k and time.monotonic() - readings[k][0] >= 0.06:
             answered[0] = k + 1
-            pub.publish(wheel_cmd(0.001 * (k + 1), -0.001 * (k + 1)))
+            pub.publish(wheel_cmd(0.001 * (k + 1), -0.001 * (k + 1), readings[k][1]))
+            again.append((time.monotonic(), readings[k][1]))
+        if again and time.monotonic() - again[0][0] >= 0.01:  # the same reading, answered late
+            pub.publish(wheel_cmd(0.05, 0.05, again.pop(0)[1]))
 
-    controller.create_timer(0.01, answer)
+    controller.create_timer(0.005, answer)
     wait_for(lambda: len(peer.commands("D")) >= 12, timeout=15.0, what="12 answered readings")
+    wait_for(lambda: node.cycle.counts["stale_commands"] >= 11, what="the late answers refused")
     connected = peer.received.index(b"B")  # after the connection's stop and B
     lines = [c for c in peer.received[connected:] if c[:1] in (b"N", b"D")]
     lines = lines[: 2 * (len(lines) // 2)]
@@ -303,7 +383,7 @@ def test_junk_partial_lines_and_silence_are_survived(start_driver, peer, listene
     # Nothing of the junk was ever published: every message is one of the two true readings.
     good = ([v / 4000 for v in [min(x, 4000) for x in IR]], [0.05] * 11)
     for msg in listener.proximity:
-        assert any(list(msg.data) == pytest.approx(g, rel=1e-6) for g in good)
+        assert any(list(msg.proximity) == pytest.approx(g, rel=1e-6) for g in good)
     assert node.client.is_open and node.cycle.counts["connects"] == 1
 
     # Silence for many cycles: the port is closed and reopened (backoff), then it resumes.
