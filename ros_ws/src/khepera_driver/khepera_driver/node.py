@@ -33,9 +33,9 @@ from typing import Any
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
 from sensor_msgs.msg import JointState, Range
 
 from gpfrl_ros import declare, param, run
@@ -115,13 +115,19 @@ class KheperaDriver(Node):
 
         self._ranges = [self._range_template(i) for i in range(robot.N_IR)]
 
-        self.timer = self.create_timer(1.0 / s.rate_hz, self.cycle.step)
+        self._clock_offset: int | None = None  # ns, the node's clock minus time.monotonic()
+        self.timer = self.create_timer(1.0 / s.rate_hz, self._step)
         self.diag_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self.get_logger().info(
             f"khepera_driver: port {s.port} at {s.baud} baud, {s.rate_hz:g} Hz"
             f"{' in lockstep with the controller' if s.lockstep else ''}, "
             f"command timeout {s.command_timeout:g} s, max wheel speed {s.max_wheel_speed:g} m/s"
         )
+
+    def _step(self) -> None:
+        """One cycle; the stamps of its messages share one reading of the clocks' offset."""
+        self._clock_offset = None
+        self.cycle.step()
 
     # --- commands in -----------------------------------------------------------------------------
 
@@ -157,10 +163,14 @@ class KheperaDriver(Node):
         return msg
 
     def stamp(self, sent_at: float) -> TimeMsg:
-        """The node's clock at ``sent_at`` (``time.monotonic()``, the client's clock): now,
-        less the time since."""
-        age = max(0.0, time.monotonic() - sent_at)
-        return (self.get_clock().now() - Duration(nanoseconds=round(age * 1e9))).to_msg()
+        """The node's clock at ``sent_at`` (``time.monotonic()``, the client's clock), with
+        the offset between the clocks read once per cycle: the stamps of one cycle keep the
+        order and spacing of its requests (the speeds' request follows the reading's), which
+        two separate readings of both clocks would not if the thread is preempted between
+        them."""
+        if self._clock_offset is None:
+            self._clock_offset = self.get_clock().now().nanoseconds - time.monotonic_ns()
+        return Time(nanoseconds=round(sent_at * 1e9) + self._clock_offset).to_msg()
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         stamp = self.stamp(sent_at)
