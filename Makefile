@@ -38,8 +38,9 @@ $(SRC_LIST): FORCE
 
 build: $(BUILD_STAMP)
 
-# A clean build each time (about 2 s): `setup.py install` never removes what an earlier build
-# installed, so a module deleted from the sources would otherwise stay importable. No
+# A clean build each time (about 30 s, most of it the code generation and compilation of the
+# interface package khepera_msgs: docs/building.md): `setup.py install` never removes what an
+# earlier build installed, so a module deleted from the sources would otherwise stay importable. No
 # --symlink-install: the tests then exercise the installed files, and a change reaches them
 # through this rule, which reruns whenever a file under ros_ws/src (tests aside) changes.
 $(BUILD_STAMP): $(VENV_STAMP) $(SRC_LIST) $(SRC_FILES)

@@ -41,6 +41,8 @@ RUN pip install --no-cache-dir --break-system-packages \
 
 WORKDIR /ws
 COPY ros_ws/src src
+# The interface package (khepera_msgs: ament_cmake + rosidl) builds with the base image's
+# ament_cmake, rosidl generators, cmake and compiler; the other packages are ament_python.
 RUN . /opt/ros/jazzy/setup.sh \
     && colcon build --base-paths src --build-base build --install-base install \
     && rm -rf build log

@@ -189,7 +189,7 @@ class KheperaInProcess:
         """One driver cycle and the learning step it carries."""
         published = self.published
         published.proximity = None
-        self.driver.step()  # N (advance, sense), E; wheel_speed, then ir/proximity
+        self.driver.step()  # N (advance, sense), E; joint_states, then ir/proximity
         if published.proximity is None:
             raise RuntimeError(f"the driver published no reading: {published.log[-3:]}")
         pose = self.sim.pose

@@ -80,3 +80,41 @@ def test_installed_definitions_hold_every_dependency(ros_workspace):
     assert "MSG: std_msgs/MultiArrayDimension" in multi
     with pytest.raises(SchemaError, match="not in the ament index"):
         message_definition("no_such_pkg/msg/Thing")
+
+
+@pytest.mark.parametrize("name", ["IrReadings", "WheelCommand"])
+def test_the_workspace_s_own_messages_decode_from_their_schema_alone(ros_workspace, name):
+    """khepera_msgs' types (installed by the workspace, unknown to other tools): the schema
+    the recorder writes holds every dependency, and rosbags decodes a message from it."""
+    import importlib
+
+    from rclpy.serialization import serialize_message
+    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys.msg import get_types_from_msg
+
+    text = message_definition(f"khepera_msgs/msg/{name}")
+    assert "\nMSG: std_msgs/Header\n" in text and "\nMSG: builtin_interfaces/Time\n" in text
+    msg = getattr(importlib.import_module("khepera_msgs.msg"), name)()
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = 12, 345, "base_link"
+    if name == "IrReadings":
+        msg.names, msg.proximity, msg.raw, msg.robot_stamp = ["a", "b"], [0.5, 1.0], [7, 9], 42
+    else:
+        msg.left, msg.right = 0.25, -0.125
+    store = get_typestore(Stores.EMPTY)
+    types: dict = {}
+    for section in text.split(SEPARATOR):  # what a reader does with the schema
+        body = section.strip("\n")
+        if body.startswith("MSG: "):
+            header, _, body = body.partition("\n")
+            types.update(get_types_from_msg(body, header[5:]))
+        else:
+            types.update(get_types_from_msg(body, f"khepera_msgs/msg/{name}"))
+    store.register(types)
+    theirs = store.deserialize_cdr(bytes(serialize_message(msg)), f"khepera_msgs/msg/{name}")
+    assert (theirs.header.stamp.sec, theirs.header.stamp.nanosec) == (12, 345)
+    assert theirs.header.frame_id == "base_link"
+    if name == "IrReadings":
+        assert list(theirs.names) == ["a", "b"] and list(theirs.raw) == [7, 9]
+        assert list(theirs.proximity) == [0.5, 1.0] and theirs.robot_stamp == 42
+    else:
+        assert (theirs.left, theirs.right) == (0.25, -0.125)

@@ -62,7 +62,7 @@ class KheperaTaskConfig:
     #: The agents (indices) that receive the progress and turning terms; empty: every agent.
     progress_agents: tuple[int, ...] = ()
     #: measured: the progress terms use the wheel speeds the robot reports (the driver's
-    #: ``wheel_speed``: a robot stalled against an obstacle earns nothing), falling back to the
+    #: ``joint_states``: a robot stalled against an obstacle earns nothing), falling back to the
     #: commanded ones until a report arrives; commanded: always the last command.
     progress_from: str = field(default="measured", metadata=choices("measured", "commanded"))
     #: Penalty for a stall: the robot reports less than stall_ratio of the commanded forward

@@ -19,7 +19,9 @@
     rate_hz: 20.0
     # Seconds without a wheel command (wheel_cmd or cmd_vel) before the wheels are stopped.
     command_timeout: 0.5
-    # Seconds to wait for each reply before the request counts as timed out.
+    # Seconds to wait for each reply before the request counts as timed out. After a timeout
+    # (or a bad reply) the next request first waits until the line is quiet this long, so a
+    # late reply is dropped, never taken as the next request's.
     request_timeout: 0.25
     # Times a timed-out or malformed request is sent again (after flushing the input).
     retries: 1
@@ -35,15 +37,17 @@
     speed_factor: 0.0
     # m between the wheels, for cmd_vel: left = v - w * wheel_base / 2, right = v + w * wheel_base / 2.
     wheel_base: 0.08841
-    # m, wheel radius (41 mm wheels); the commanded wheel angular speeds on /diagnostics.
+    # m, wheel radius (41 mm wheels): the wheel angular speeds (rad/s) on joint_states and the
+    # commanded ones on /diagnostics. The learning node converts back with the robot's radius.
     wheel_radius: 0.0205
     # Frame id of the IR sensor <name> (back_left, ..., ground_left) is <prefix><name>.
     ir_frame_prefix: ir_
     # s: after a link fault the port is reopened after 0.1 s, then 0.2, 0.4, ... up to this.
     reconnect_max_interval: 2.0
     # true: wait for the controller. The first cycle starts once wheel_cmd or cmd_vel has a
-    # publisher; after each reading D is sent when the command answering it arrives (a stop
-    # after command_timeout), then the next cycle starts. With the simulator's
+    # publisher; after each reading D is sent when the command answering it arrives (a
+    # wheel_cmd carrying the reading's stamp; one answering an earlier reading is refused; a
+    # stop after command_timeout), then the next cycle starts. With the simulator's
     # step_on_request this makes a run deterministic; on the real robot the wheels keep the
     # previous command while the controller thinks.
     lockstep: false
