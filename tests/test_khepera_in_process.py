@@ -103,7 +103,8 @@ def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
     summary = json.loads((demo_run / "summary.json").read_text())
     assert summary["sim_seconds"] >= SECONDS
     # the demo's own check that it stayed on the seed's path (the driver's counters)
-    assert summary["lockstep_timeouts"] == 0 and summary["watchdog_stops"] == 0, summary
+    assert summary["lockstep_timeouts"] == summary["watchdog_stops"] == 0, summary
+    assert summary["timeouts"] == summary["retries"] == 0, summary
 
 
 def started_with(spec: NodeSpec) -> dict[str, Any]:

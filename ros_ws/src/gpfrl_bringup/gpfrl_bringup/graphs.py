@@ -216,6 +216,8 @@ def khepera_sim() -> Graph:
             Arg("jitter", 0.0, "plus a uniform random delay in [0, this] s"),
             Arg("command_timeout", 5.0, "s: in lock-step how long a reading waits for its "
                 "command; free-running, the watchdog's"),
+            Arg("request_timeout", 5.0, "s the driver waits for a reply (in lock-step long: a "
+                "retried N would advance the simulator twice)"),
             _learning(True),
             _policy_file(TASK),
             Arg("task_file", "", "task file of the learner; empty: the shipped one"),
@@ -232,7 +234,7 @@ def khepera_sim() -> Graph:
                 "fault_latency": "{latency}", "fault_latency_jitter": "{jitter}"}),
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": "{lockstep}",
-                "command_timeout": "{command_timeout}"}),
+                "command_timeout": "{command_timeout}", "request_timeout": "{request_timeout}"}),
         ),
     )  # fmt: skip
 

@@ -20,10 +20,10 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 ``distance_m``, ``forward_m`` (distance along the heading: rocking back and forth makes none),
 ``distance_per_minute``: from the recording, in the order the messages were published
 (``figures_from``; from the live monitor with ``--no-record``, which on a loaded machine may
-lose a pose); ``lockstep_timeouts`` and ``watchdog_stops``, the driver's counters from its last
-``diagnostics``: a reading the learner did not answer within ``command_timeout`` (a loaded
-machine) gets a stop instead, so a run with either non-zero has left its seed's path (the demo
-warns).
+lose a pose); ``lockstep_timeouts``, ``watchdog_stops``, ``timeouts`` and ``retries``, the
+driver's counters from its last ``diagnostics``: a reading the learner did not answer within
+``command_timeout`` (a loaded machine) gets a stop instead, and a retried ``N`` advances the
+simulator twice, so a run with any of them non-zero has left its seed's path (the demo warns).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
@@ -69,7 +69,7 @@ TASKS = ("khepera", *graphs.PLANTS)
 LINKS: dict[str, dict[str, Any]] = {
     "lockstep": {},
     "bluetooth": {"lockstep": False, "latency": 0.12, "jitter": 0.03, "rate_hz": 20.0,
-                  "command_timeout": 0.5},
+                  "command_timeout": 0.5, "request_timeout": 0.25},
 }
 
 
@@ -79,8 +79,9 @@ WATCHED = {"/sim/pose": ("geometry_msgs/msg/PoseStamped", "pose"),
            "/gpfrl/reward": ("std_msgs/msg/Float64MultiArray", "reward"),
            "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", "diagnosed")}  # fmt: skip
 #: The driver's counters that say the lock-step was broken (a reading the learner did not
-#: answer within command_timeout got a stop instead): the run then left the seed's path.
-LOCKSTEP_COUNTERS = ("lockstep timeouts", "watchdog stops")
+#: answer within command_timeout got a stop instead; a request timed out or retried, and a
+#: retried N advances the simulator twice): the run then left the seed's path.
+LOCKSTEP_COUNTERS = ("lockstep timeouts", "watchdog stops", "timeouts", "retries")
 
 
 @dataclass
@@ -564,7 +565,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
               f"{summary['forward_m']} m forward; driver loop {summary['loop_rate_hz']} Hz, "
               f"round trip {summary['round_trip_ms']} ms; results in {out}")  # fmt: skip
-        broken = {k: summary[k] for k in ("lockstep_timeouts", "watchdog_stops") if summary[k]}
+        broken = {k: summary[k] for k in ("lockstep_timeouts", "watchdog_stops", "timeouts",
+                                          "retries") if summary[k]}  # fmt: skip
         if broken and args.link == "lockstep":
             print(f"khepera_demo: warning: the driver stopped the wheels for want of a command "
                   f"({broken}): this run left the lock-step path of seed {args.seed} (a loaded "
