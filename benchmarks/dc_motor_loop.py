@@ -55,20 +55,10 @@ def choose(c: Params, s: State, rng: np.random.Generator, b: BenchParams) -> flo
 
 
 @kernel
-def sample(
-    c: Params,
-    s: State,
-    rng: np.random.Generator,
-    t: performance.TrackingParams,
-    b: BenchParams,
-    m: NDArray[np.float64],
-    x: NDArray[np.float64],
-    r: NDArray[np.float64],
-    reference: float,
-    theta: float,
-    omega: float,
-    new_trial: bool,
-) -> bool:
+def sample(c: Params, s: State, rng: np.random.Generator, t: performance.TrackingParams,
+           b: BenchParams, m: NDArray[np.float64], x: NDArray[np.float64],
+           r: NDArray[np.float64], reference: float, theta: float, omega: float,
+           new_trial: bool) -> bool:  # fmt: skip
     """``Runner.step`` for one state (rad, rad/s) one control period after the last, compiled:
     a trial's first sample resets the learner, any other is a learning step (r = -1 and a
     terminal step on a failure). Returns True on a failure (no action chosen: the caller

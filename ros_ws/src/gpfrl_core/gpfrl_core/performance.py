@@ -174,18 +174,9 @@ def new_schedule() -> NDArray[np.float64]:
 
 
 @kernel
-def schedule_sample(
-    g: NDArray[np.float64],
-    m: NDArray[np.float64],
-    e: float,
-    failed: bool,
-    ref_deg: float,
-    n_samples: int,
-    settle: float,
-    max_trials: int,
-    records: NDArray[np.float64],
-    trials_at: NDArray[np.int64],
-) -> int:
+def schedule_sample(g: NDArray[np.float64], m: NDArray[np.float64], e: float, failed: bool,
+                    ref_deg: float, n_samples: int, settle: float, max_trials: int,
+                    records: NDArray[np.float64], trials_at: NDArray[np.int64]) -> int:  # fmt: skip
     """The schedule's bookkeeping for one sample (error ``e`` deg, the tracking memory ``m``
     after it, its failure, its reference): GOING, FAILED (the trial ended: reset the plant, the
     next sample starts a trial at the same segment), PASSED (the segment held; the next sample
@@ -229,17 +220,10 @@ def schedule_sample(
 
 
 @kernel
-def replay_schedule(
-    reference: NDArray[np.float64],
-    theta: NDArray[np.float64],
-    omega: NDArray[np.float64],
-    p: TrackingParams,
-    n_samples: int,
-    settle: float,
-    records: NDArray[np.float64],
-    trials_at: NDArray[np.int64],
-    starts: NDArray[np.bool_],
-) -> int:
+def replay_schedule(reference: NDArray[np.float64], theta: NDArray[np.float64],
+                    omega: NDArray[np.float64], p: TrackingParams, n_samples: int, settle: float,
+                    records: NDArray[np.float64], trials_at: NDArray[np.int64],
+                    starts: NDArray[np.bool_]) -> int:  # fmt: skip
     """The schedule's figures of recorded samples (the reference, angle (rad) and speed
     (rad/s) of each state, one control period apart within a trial), through the task's own
     equations (:func:`track`) and :func:`schedule_sample`, as the learner saw them. Marks in
