@@ -641,7 +641,13 @@ def main(argv: list[str] | None = None) -> int:
         return code
     if not args.no_record:  # whole, where a monitor on a loaded machine may lose a message
         plant_watch = PlantWatch.from_recording(out / "recording")
-    summary = {"task": args.task, **plant_summary(plant_watch, args.balance, args.max_trials),
+    if args.task == "dc_motor":  # the learner's own account; the figures are the schedule's
+        lengths = plant_watch.trial_steps
+        account = {"steps": plant_watch.step, "trials": len(lengths), "trial_steps": lengths,
+                   "balance_steps": args.balance}
+    else:  # the cart-pole benchmark's protocol: up to its outcome
+        account = plant_summary(plant_watch, args.balance, args.max_trials)
+    summary = {"task": args.task, **account,
                "figures_from": "monitor" if args.no_record else "recording"}  # fmt: skip
     samples: list[Any] = []
     if args.task == "dc_motor" and not args.no_record:
@@ -656,11 +662,12 @@ def main(argv: list[str] | None = None) -> int:
             figures, code = {"figures_error": str(exc), "_samples": []}, 1
         samples = figures.pop("_samples")
         summary.update(figures)
+        summary["learned"] = summary.get("trials_to_learn") is not None
     summary["parameters"] = params
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plot_plant(args.task, summary, samples, out / f"{args.task}_demo.png")
-    learned = f"learned in trial {summary['trials_to_learn']}" if summary["learned"] else (
-        f"not learned ({summary['outcome']})")  # fmt: skip
+    learned = f"learned in trial {summary['trials_to_learn']}" if summary.get("learned") else (
+        f"not learned ({summary.get('outcome', 'see summary.json')})")  # fmt: skip
     extra = ""
     if summary.get("steady_state_error_deg") is not None:
         extra = (
