@@ -195,8 +195,9 @@ def test_the_dc_motor_demo_stops_at_max_steps_with_its_figures(
     s = _plant_run(tmp_path, "--task", "dc_motor", "--max-steps", "2000",
                    "--balance", "1000000")  # fmt: skip
     assert s["steps"] >= 2000 and not s["learned"] and s["trials_to_learn"] is None, s
-    # 0.2 s of plant time: the first level is not over, so no level to take figures over
-    assert s["levels_complete"] == 0 and s["steady_state_error_deg"] is None, s
+    # 0.2 s of plant time: the first level is not over, so nothing held to take figures over
+    assert not s["completed"] and s["steady_state_error_deg"] is None, s
+    assert s["overshoot_deg"] is None and s["inversion_failures"] is None, s
     counts = _topic_counts(tmp_path / "recording")
     for topic in ("/gpfrl/step", "/dc_motor/voltage", "/dc_motor/state", "/dc_motor/reference"):
         assert counts.get(topic, 0) >= 100, counts
