@@ -23,7 +23,10 @@ minute and the reward over time. ``summary.json``: ``sim_seconds``,
 lose a pose); ``lockstep_timeouts``, ``watchdog_stops``, ``timeouts`` and ``retries``, the
 driver's counters from its last ``diagnostics``: a reading the learner did not answer within
 ``command_timeout`` (a loaded machine) gets a stop instead, and a retried ``N`` advances the
-simulator twice, so a run with any of them non-zero has left its seed's path (the demo warns).
+simulator twice, so a run with any of them non-zero has left its seed's path (the demo warns);
+``loop_rate_hz`` and ``round_trip_ms`` (the driver's), ``reading_age_ms`` (mean and max, from a
+reading's request to the publication of the command answering it, from the recorded
+``wheel_cmd``).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
@@ -85,6 +88,7 @@ WATCHED = {"/sim/pose": ("geometry_msgs/msg/PoseStamped", "pose"),
            "/sim/collisions": ("std_msgs/msg/UInt32", "collided"),
            "/gpfrl/reward": ("std_msgs/msg/Float64MultiArray", "reward"),
            "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", "diagnosed")}  # fmt: skip
+WHEEL_COMMAND = "khepera_msgs/msg/WheelCommand"
 #: The driver's counters that say the lock-step was broken (a reading the learner did not
 #: answer within command_timeout got a stop instead; a request timed out or retried, and a
 #: retried N advances the simulator twice): the run then left the seed's path.
@@ -102,6 +106,8 @@ class Watch:
     rewards: list[tuple[float, float]] = field(default_factory=list)  # t, mean over agents
     driver: dict[str, str] = field(default_factory=dict)  # the driver's last diagnostics
     loop_rates: list[float] = field(default_factory=list)  # Hz, each diagnostics' (connected)
+    #: ms from each answered reading's request to its command (the recording's wheel_cmd)
+    reading_ages_ms: list[float] = field(default_factory=list)
 
     def pose(self, msg: Any) -> None:
         """``sim/pose`` (geometry_msgs/PoseStamped): the ground truth and its time."""
@@ -147,6 +153,11 @@ class Watch:
                 for channel, _, m in read_messages(f):
                     if channel.topic in WATCHED:
                         messages.append((m.publish_time, channel.topic, m.data))
+                    elif channel.topic == "/wheel_cmd":
+                        msg = deserialize_message(m.data, message_class(WHEEL_COMMAND))
+                        sent = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                        if sent:  # its reading's request time -> when the command was published
+                            w.reading_ages_ms.append((m.publish_time - sent) / 1e6)
         for _, topic, data in sorted(messages, key=lambda x: x[0]):
             kind, method = WATCHED[topic]
             getattr(w, method)(deserialize_message(data, message_class(kind)))
@@ -188,6 +199,11 @@ def summarise(w: Watch, minutes: float) -> dict[str, Any]:
         "loop_rate_hz": (round(sum(w.loop_rates) / len(w.loop_rates), 2) if w.loop_rates
                          else None),
         "round_trip_ms": _number(w.driver.get("round trip mean (ms)")),
+        # how old a reading was when its command left the learner: its N's send time to the
+        # command's publication (recorded runs only)
+        "reading_age_ms": ({"mean": round(sum(w.reading_ages_ms) / len(w.reading_ages_ms), 2),
+                            "max": round(max(w.reading_ages_ms), 2)}
+                           if w.reading_ages_ms else None),
     }  # fmt: skip
 
 
@@ -631,7 +647,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
               f"{summary['forward_m']} m forward; driver loop {summary['loop_rate_hz']} Hz, "
-              f"round trip {summary['round_trip_ms']} ms; results in {out}")  # fmt: skip
+              f"round trip {summary['round_trip_ms']} ms, reading age "
+              f"{summary['reading_age_ms']} ms; results in {out}")  # fmt: skip
         broken = {k: summary[k] for k in ("lockstep_timeouts", "watchdog_stops", "timeouts",
                                           "retries") if summary[k]}  # fmt: skip
         if broken and args.link == "lockstep":
