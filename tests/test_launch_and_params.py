@@ -18,6 +18,7 @@ import yaml
 from gpfrl_bringup import graphs
 from gpfrl_bringup.graph_run import command
 from gpfrl_bringup.graphs import NodeSpec
+from tests.policies import trained_khepera_policy
 from tests.rosfixtures import wait_for
 
 REPO = Path(__file__).resolve().parents[1]
@@ -157,20 +158,6 @@ def test_the_readme_table_of_the_launch_files_is_the_graphs() -> None:
     assert graphs.markdown_table() in (REPO / "README.md").read_text()
 
 
-def _trained_policy(path: Path) -> None:
-    """A Khepera policy that has learned a few steps (what the real-robot graph may drive)."""
-    import numpy as np
-
-    from gpfrl_core import GPFRL
-    from gpfrl_core.tasks import load_task_file, task_file_path
-
-    learner = GPFRL(load_task_file(task_file_path("khepera_avoidance")).learner)
-    learner.reset(np.zeros(learner.n_inputs))
-    for _ in range(3):
-        learner.step(np.full(learner.n_inputs, 0.2), -1.0)
-    learner.save(path)
-
-
 def _start_graph(ros_process: Any, nodes: tuple[NodeSpec, ...], tmp: Path) -> tuple[str, dict]:
     """The graph's nodes as `make demo` starts them (graph_run.command), in a namespace."""
     ns = f"/g{uuid.uuid4().hex[:8]}"
@@ -190,7 +177,7 @@ def test_every_node_of_a_graph_starts_with_its_parameters_and_exits_0_on_sigint(
     graph's values for those and the file's for the others."""
     nodes = _bound(tmp_path)[graph]
     if graph == "khepera_real":  # frozen: it drives a trained policy, and only that
-        _trained_policy(Path(_test_values(tmp_path)["policy_file"]))
+        trained_khepera_policy(Path(_test_values(tmp_path)["policy_file"]))
     ns, procs = _start_graph(ros_process, nodes, tmp_path)
     client = node_factory("param_probe")
     for n in nodes:

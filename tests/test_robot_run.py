@@ -8,21 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from khepera3 import protocol
 from tests.khepera_peer import SAMPLE_IR, KheperaPeer
-
-
-def _trained_policy(path: Path) -> None:
-    from gpfrl_core import GPFRL
-    from gpfrl_core.tasks import load_task_file, task_file_path
-
-    learner = GPFRL(load_task_file(task_file_path("khepera_avoidance")).learner)
-    learner.reset(np.zeros(learner.n_inputs))
-    for _ in range(5):
-        learner.step(np.full(learner.n_inputs, 0.1), 0.0)
-    learner.save(path)
+from tests.policies import trained_khepera_policy
 
 
 def _robot(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
@@ -34,7 +22,7 @@ def test_the_robot_graph_drives_a_frozen_policy_within_the_limit_and_stops(
     tmp_path: Path,
 ) -> None:
     policy = tmp_path / "policy.npz"
-    _trained_policy(policy)
+    trained_khepera_policy(policy)
     before = policy.read_bytes()
     with KheperaPeer(link=tmp_path / "rfcomm0", latency=0.12) as peer:
         peer.ir = list(SAMPLE_IR)

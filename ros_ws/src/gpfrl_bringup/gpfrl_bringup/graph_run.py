@@ -70,6 +70,21 @@ def stop(proc: subprocess.Popen[bytes], name: str, timeout: float = 10.0,
     return proc.returncode
 
 
+#: diagnostic_msgs/DiagnosticStatus levels by name
+LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+
+
+def driver_status(msg: Any) -> tuple[str, str, dict[str, str]] | None:
+    """The khepera_driver's status in a diagnostic_msgs/DiagnosticArray: (level, message,
+    values), or None when the array holds none."""
+    for status in msg.status:
+        if status.name.startswith("khepera_driver"):
+            level = status.level[0] if isinstance(status.level, bytes) else status.level
+            values = {kv.key: kv.value for kv in status.values}
+            return LEVELS.get(level, str(level)), status.message, values
+    return None
+
+
 class Monitor:
     """The runner's own node: ``subscribe`` gives it its subscriptions, served on a thread as
     fast as they come; :meth:`watch` only looks at what they gathered."""

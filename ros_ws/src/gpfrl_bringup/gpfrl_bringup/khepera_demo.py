@@ -70,7 +70,7 @@ from pathlib import Path
 from typing import Any
 
 from gpfrl_bringup import graphs
-from gpfrl_bringup.graph_run import GraphRun, Monitor
+from gpfrl_bringup.graph_run import GraphRun, Monitor, driver_status
 from gpfrl_bringup.graphs import NodeSpec
 from gpfrl_core import trials
 
@@ -130,18 +130,19 @@ class Watch:
 
     def diagnosed(self, msg: Any) -> None:
         """``diagnostics`` (diagnostic_msgs/DiagnosticArray): the driver's last counters."""
-        for status in msg.status:
-            if status.name.startswith("khepera_driver"):
-                self.driver = {kv.key: kv.value for kv in status.values}
-                rate = float(self.driver.get("loop rate (Hz)", "nan"))
-                if self.driver.get("connected") == "true" and rate > 0.0:
-                    self.loop_rates.append(rate)
+        status = driver_status(msg)
+        if status is not None:
+            self.driver = status[2]
+            rate = float(self.driver.get("loop rate (Hz)", "nan"))
+            if self.driver.get("connected") == "true" and rate > 0.0:
+                self.loop_rates.append(rate)
 
     @classmethod
     def from_recording(cls, folder: Path) -> Watch:
         """The same from a recording, in the order the messages were published (their source
         timestamps): what a monitor would have seen had it lost nothing."""
         from rclpy.serialization import deserialize_message
+        from rclpy.time import Time
 
         from gpfrl_bringup.mcap_io import read_messages, recording_files
         from gpfrl_bringup.recorder import message_class
@@ -155,7 +156,7 @@ class Watch:
                         messages.append((m.publish_time, channel.topic, m.data))
                     elif channel.topic == "/wheel_cmd":
                         msg = deserialize_message(m.data, message_class(WHEEL_COMMAND))
-                        sent = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                        sent = Time.from_msg(msg.header.stamp).nanoseconds
                         if sent:  # its reading's request time -> when the command was published
                             w.reading_ages_ms.append((m.publish_time - sent) / 1e6)
         for _, topic, data in sorted(messages, key=lambda x: x[0]):

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from gpfrl_bringup import graphs
-from gpfrl_bringup.graph_run import GraphRun, Monitor
+from gpfrl_bringup.graph_run import GraphRun, Monitor, driver_status
 
 NAME = "robot"
 
@@ -45,12 +45,9 @@ class RobotWatch:
     steps: int = 0
 
     def diagnosed(self, msg: Any) -> None:
-        for status in msg.status:
-            if status.name.startswith("khepera_driver"):
-                level = status.level[0] if isinstance(status.level, bytes) else status.level
-                self.level = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}.get(level, str(level))
-                self.message = status.message
-                self.values = {kv.key: kv.value for kv in status.values}
+        status = driver_status(msg)
+        if status is not None:
+            self.level, self.message, self.values = status
 
     def stepped(self, msg: Any) -> None:
         self.steps = int(msg.data)

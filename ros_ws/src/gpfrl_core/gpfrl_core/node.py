@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty, Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
@@ -114,10 +115,6 @@ class Adapter:
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
 
-def stamp_ns(stamp: Any) -> int:
-    """A header stamp (builtin_interfaces/Time) in integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
 
 def wheel_speeds(msg: JointState, radius: float = WHEEL_RADIUS) -> np.ndarray | None:
     """[left, right] m/s from the wheels' angular speeds (rad/s) times ``radius``; None when
@@ -156,10 +153,10 @@ class KheperaAdapter(Adapter):
     def on_wheels(self, msg: JointState) -> None:
         wheels = wheel_speeds(msg)
         if wheels is not None:
-            self.wheels, self.wheels_stamp = wheels, stamp_ns(msg.header.stamp)
+            self.wheels, self.wheels_stamp = wheels, Time.from_msg(msg.header.stamp).nanoseconds
 
     def on_ir(self, msg: IrReadings) -> None:
-        same_cycle = self.wheels_stamp >= stamp_ns(msg.header.stamp)
+        same_cycle = self.wheels_stamp >= Time.from_msg(msg.header.stamp).nanoseconds
         self.answering = msg.header.stamp
         self.deliver(KheperaObservation(np.asarray(msg.proximity, dtype=np.float64),
                                         self.wheels if same_cycle else None))  # fmt: skip

@@ -53,11 +53,6 @@ BASE_FRAME = "base_link"  # frame_id of ir/proximity
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
 
-def stamp_nanoseconds(stamp: TimeMsg) -> int:
-    """A header stamp as integer nanoseconds (how a command names the reading it answers)."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 @dataclass(frozen=True)
 class DriverSettings:
     """The driver's parameters (all read-only: set them at start). Floats accept integers."""
@@ -135,7 +130,7 @@ class KheperaDriver(Node):
     # --- commands in -----------------------------------------------------------------------------
 
     def _on_wheel_cmd(self, msg: WheelCommand) -> None:
-        answers = stamp_nanoseconds(msg.header.stamp) or None  # zero: not an answer
+        answers = Time.from_msg(msg.header.stamp).nanoseconds or None  # zero: no answer
         self.cycle.accept(float(msg.left), float(msg.right), "wheel_cmd", answers)
 
     def _on_cmd_vel(self, msg: Twist) -> None:
@@ -188,7 +183,7 @@ class KheperaDriver(Node):
             msg.header.stamp = stamp
             msg.range = robot.ir_distance(raw)
             publisher.publish(msg)
-        return stamp_nanoseconds(stamp)
+        return Time.from_msg(stamp).nanoseconds
 
     def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
         radius = self.settings.wheel_radius
