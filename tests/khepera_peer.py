@@ -11,18 +11,24 @@ RobotSide`: a command they reject gets ``$``); the driver opens the slave (throu
 ``link`` symlink when one is given). ``script`` can replace any answer with arbitrary bytes
 (junk, partial lines, silence); ``vanish()`` closes the pty and removes the link (the port
 disappears, as ``/dev/rfcomm0`` does when Bluetooth drops), ``reappear()`` opens a new pty
-under the same link. With ``baud`` the answers are delayed by the time the command and its
-reply take on a real 8N1 line.
+under the same link. ``latency`` (+ a uniform ``jitter``) makes the link a delay line, as a
+Bluetooth one is: each reply is due that long after its command arrived, while later commands
+are already on their way (so pipelined requests overlap); replies leave in the order of the
+commands. With ``baud`` each reply also waits for the time the command and its reply take on
+a real 8N1 line (one byte after the other: replies do not overlap on the wire).
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
+import random
 import select
 import threading
 import time
 import tty
+from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 
@@ -46,12 +52,16 @@ class KheperaPeer(RobotSide):
         firmware: tuple[int, int] = (3, 0),
         baud: int | None = None,
         latency: float = 0.0,
+        jitter: float = 0.0,
+        seed: int = 0,
     ) -> None:
         super().__init__()
         self.link = link
         self.firmware = firmware
         self.baud = baud
         self.latency = latency
+        self.jitter = jitter
+        self._rng = random.Random(seed)
         self.ir: list[int] = [0] * 11
         self.timestamp = 0
         self.speeds: tuple[int, int] | None = None  # None: report the last D command
@@ -169,26 +179,29 @@ class KheperaPeer(RobotSide):
         return super().handle(line)
 
     def _run(self) -> None:
+        due: deque[tuple[float, bytes]] = deque()  # (time.monotonic() to send, reply), in order
         while not self._stop.is_set():
             master = self._master
             if master < 0:
                 self.framer.clear()
+                due.clear()  # what was on its way is lost with the link
                 time.sleep(0.005)
                 continue
+            wait = 0.02 if not due else min(0.02, max(0.0, due[0][0] - time.monotonic()))
             try:
-                ready, _, _ = select.select([master], [], [], 0.02)
-                if not ready:
-                    continue
-                data = os.read(master, 4096)
+                ready, _, _ = select.select([master], [], [], wait)
+                data = os.read(master, 4096) if ready else b""
             except OSError:  # closed by vanish(), or nobody holds the slave side
                 time.sleep(0.005)
                 continue
+            arrived = time.monotonic()
             for line, reply in self.exchanges(data):
-                delay = self.latency
-                if self.baud:
-                    delay += (len(line) + 1 + len(reply)) * 10 / self.baud
-                if delay > 0:
-                    time.sleep(delay)
+                at = arrived + self.latency + self.jitter * self._rng.random()
+                wire = (len(line) + 1 + len(reply)) * 10 / self.baud if self.baud else 0.0
+                at = max(at, due[-1][0] if due else -math.inf) + wire
+                due.append((at, reply))
+            while due and due[0][0] <= time.monotonic() and master == self._master:
+                reply = due.popleft()[1]
                 if reply:
                     with contextlib.suppress(OSError):
                         os.write(master, reply)

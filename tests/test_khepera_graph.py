@@ -87,6 +87,32 @@ def test_the_policy_is_saved_and_loads(demo_run) -> None:
     assert readings - 1 <= learner.steps <= 1.05 * readings
 
 
+def test_the_bluetooth_rehearsal_keeps_the_control_rate(demo_run, tmp_path: Path) -> None:
+    """`make demo ARGS='--policy FILE --frozen --link bluetooth'`: the learned policy, frozen,
+    against the simulator in real time behind 120-150 ms round trips (a delay line). The
+    driver, pipelined, keeps at least 15 of its 20 cycles a second, and each command answers a
+    reading about one round trip old (stop-and-wait: 2.4 Hz, readings 280 ms old)."""
+    out, _ = demo_run
+    policy = out / "policy.npz"
+    before = policy.read_bytes()
+    rehearsal = tmp_path / "bluetooth"
+    proc = subprocess.run(
+        [sys.executable, "-m", "gpfrl_bringup.khepera_demo", "--minutes", "0.25",
+         "--policy", str(policy), "--frozen", "--link", "bluetooth", "--out", str(rehearsal)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}"
+    s = json.loads((rehearsal / "summary.json").read_text())
+    print({k: s[k] for k in ("loop_rate_hz", "round_trip_ms", "reading_age_ms", "timeouts")})
+    driver = _node_parameters(rehearsal, "khepera_driver")
+    assert (driver["max_in_flight"], driver["lockstep"], driver["rate_hz"]) == (12, False, 20.0)
+    assert s["loop_rate_hz"] >= 15.0, s
+    assert 120.0 <= s["round_trip_ms"] <= 175.0, s
+    assert s["reading_age_ms"]["mean"] <= 200.0, s  # one round trip and the learner's step
+    assert s["timeouts"] == 0 and s["watchdog_stops"] == 0, s
+    assert policy.read_bytes() == before  # frozen: never written
+
+
 def test_the_recording_opens_and_every_message_decodes(demo_run) -> None:
     from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message

@@ -141,6 +141,7 @@ def test_the_loop_runs_the_demo_graphs_settings(ros_workspace: Path) -> None:
               "fault_garble_probability", "fault_link_drop_every")  # fmt: skip
     assert all(sim[f] == 0 for f in faults), sim
     for name in ("ir_full_scale", "max_wheel_speed", "speed_factor", "command_timeout",
-                 "reconnect_max_interval", "lockstep"):  # fmt: skip
+                 "reconnect_max_interval", "lockstep", "rate_hz", "max_in_flight",
+                 "speeds_every"):  # fmt: skip
         assert getattr(loop, name) == driver[name], name
     assert (node["task"], node["task_file"], node["learning"]) == ("khepera_avoidance", "", True)

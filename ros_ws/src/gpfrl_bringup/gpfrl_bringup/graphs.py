@@ -218,6 +218,8 @@ def khepera_sim() -> Graph:
                 "command; free-running, the watchdog's"),
             Arg("request_timeout", 5.0, "s the driver waits for a reply (in lock-step long: a "
                 "retried N would advance the simulator twice)"),
+            Arg("max_in_flight", 1, "driver requests on their way at once (free-running over a "
+                "slow link: 12; lock-step: 1)"),
             _learning(True),
             _policy_file(TASK),
             Arg("task_file", "", "task file of the learner; empty: the shipped one"),
@@ -234,7 +236,8 @@ def khepera_sim() -> Graph:
                 "fault_latency": "{latency}", "fault_latency_jitter": "{jitter}"}),
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": "{lockstep}",
-                "command_timeout": "{command_timeout}", "request_timeout": "{request_timeout}"}),
+                "command_timeout": "{command_timeout}", "request_timeout": "{request_timeout}",
+                "max_in_flight": "{max_in_flight}"}),
         ),
     )  # fmt: skip
 
@@ -243,7 +246,8 @@ def khepera_real() -> Graph:
     """The real Khepera III, safe by default for a first run: wheel commands limited to
     ``max_wheel_speed`` (the turn kept; the learner told the limit), the learner only exploiting
     a policy learned in the simulator (which must exist and be trained), and the
-    driver at 20 cycles per second (one per 0.05 s, the simulator's control period)."""
+    driver at 20 cycles per second (one per 0.05 s, the simulator's control period), its
+    requests pipelined so that Bluetooth's round trips do not slow it down."""
     return Graph(
         name="khepera_real",
         summary="the real robot",
@@ -255,6 +259,8 @@ def khepera_real() -> Graph:
                 "version (before 3.0: 144.01, from 3.0: 218.72)"),
             Arg("rate_hz", 20.0, "driver cycles per second (20: the simulator's 0.05 s control "
                 "period)"),
+            Arg("max_in_flight", 12, "driver requests on their way at once: pipelined over "
+                "Bluetooth's 100-150 ms round trips; 1: one at a time (a USB cable)"),
             _learning(False),
             Arg("policy_file", "", "policy learned in the simulator (.npz); empty: "
                 f"$ROS_HOME/gpfrl/{TASK}_policy.npz"),
@@ -267,7 +273,8 @@ def khepera_real() -> Graph:
                 "max_wheel_speed": "{max_wheel_speed}"}),
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port}", "max_wheel_speed": "{max_wheel_speed}",
-                "speed_factor": "{speed_factor}", "rate_hz": "{rate_hz}"}),
+                "speed_factor": "{speed_factor}", "rate_hz": "{rate_hz}",
+                "max_in_flight": "{max_in_flight}"}),
         ),
     )  # fmt: skip
 

@@ -63,6 +63,9 @@ class GraphSettings:
     command_timeout: float = 5.0  # s (the demo's)
     reconnect_max_interval: float = 2.0
     lockstep: bool = True
+    rate_hz: float = 100.0  # (only paces the graph's driver: a loop step is one cycle)
+    max_in_flight: int = 1  # lock-step: one request at a time
+    speeds_every: int = 1
 
 
 class ServerLink(KheperaCommands):

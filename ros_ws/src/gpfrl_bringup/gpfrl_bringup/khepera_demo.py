@@ -79,8 +79,10 @@ TASKS = ("khepera", *graphs.PLANTS)
 LINKS: dict[str, dict[str, Any]] = {
     "lockstep": {},
     "bluetooth": {"lockstep": False, "latency": 0.12, "jitter": 0.03, "rate_hz": 20.0,
-                  "command_timeout": 0.5, "request_timeout": 0.25},
+                  "command_timeout": 0.5, "request_timeout": 0.25, "max_in_flight": 12},
 }
+#: the same link with the driver waiting for each reply (what pipelining is measured against)
+LINKS["bluetooth-stop-and-wait"] = {**LINKS["bluetooth"], "max_in_flight": 1}
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -500,7 +502,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     k.add_argument("--link", choices=sorted(LINKS), default="lockstep",
                    help="lockstep (the default: a run depends on its seed only) or bluetooth: "
                    "the simulator in real time behind a 120 ms round trip with 30 ms of "
-                   "jitter, the driver free-running at 20 Hz, as on the robot")  # fmt: skip
+                   "jitter, the driver free-running at 20 Hz with 12 requests in flight, as "
+                   "on the robot (bluetooth-stop-and-wait: one request at a time)")  # fmt: skip
     k.add_argument("--policy", type=Path, default=None,
                    help="start from this policy (.npz, copied into --out) instead of scratch")
     k.add_argument("--frozen", action="store_true",

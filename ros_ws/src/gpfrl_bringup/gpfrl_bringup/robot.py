@@ -80,6 +80,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                    help="continue learning (on a copy of the policy under --out)")
     p.add_argument("--max-wheel-speed", type=float, default=0.05, help="m/s (0.05)")
     p.add_argument("--rate", type=float, default=20.0, help="driver cycles per second (20)")
+    p.add_argument("--max-in-flight", type=int, default=12,
+                   help="driver requests on their way at once (12: pipelined over Bluetooth; "
+                   "1: one at a time)")
     p.add_argument("--speed-factor", type=float, default=0.0,
                    help="firmware units per mm/s; 0: from the firmware version")
     p.add_argument("--minutes", type=float, default=0.0, help="stop after this long; 0: Ctrl-C")
@@ -90,6 +93,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         p.error(f"--policy {args.policy}: no such file (learn one first: make demo)")
     if not args.max_wheel_speed > 0.0 or not args.rate > 0.0 or args.minutes < 0.0:
         p.error("--max-wheel-speed and --rate must be > 0, --minutes >= 0")
+    if not 1 <= args.max_in_flight <= 64:
+        p.error(f"--max-in-flight must be in 1..64, got {args.max_in_flight}")
     return args
 
 
@@ -103,10 +108,12 @@ def main(argv: list[str] | None = None) -> int:
         policy = (out / "policy.npz").resolve()
     nodes = graphs.khepera_real().resolve(
         port=args.port, max_wheel_speed=args.max_wheel_speed, rate_hz=args.rate,
-        speed_factor=args.speed_factor, learning=args.learn, policy_file=str(policy),
+        max_in_flight=args.max_in_flight, speed_factor=args.speed_factor, learning=args.learn,
+        policy_file=str(policy),
         record=not args.no_record, output=str(out.resolve() / "recording"))  # fmt: skip
     params = {"port": args.port, "policy": str(policy), "learning": args.learn,
               "max_wheel_speed": args.max_wheel_speed, "rate_hz": args.rate,
+              "max_in_flight": args.max_in_flight,
               "minutes": args.minutes or "until Ctrl-C", "out": str(out)}  # fmt: skip
     print(f"{NAME}: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     run = GraphRun(nodes, out, who=NAME)

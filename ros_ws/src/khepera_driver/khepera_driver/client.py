@@ -1,18 +1,28 @@
 """A client of the Khepera III serial protocol over pyserial (no ROS).
 
 It opens any pyserial port or URL (``/dev/rfcomm0``, ``/dev/ttyUSB0``, ``socket://host:port``,
-a pseudo-terminal) at 115200 8N1, sends one command at a time and waits for its reply at most
-``timeout`` seconds. Before each attempt it discards whatever the robot sent unasked (junk); a
-malformed reply or a timeout is retried ``retries`` times, then raised. A reply is only ever
-taken as the answer to the request just sent: after an attempt that failed (no reply in time,
-or one that does not parse), the next request first drains the line until it is quiet for
-``timeout`` seconds (so a late reply is read and dropped, never paired with a later request);
-a line that never goes quiet is a :class:`LinkTimeout`. :attr:`KheperaClient.sent_at` is when
-the request of the last reply was written (``time.monotonic()``), for stamping. Every
-method raises :class:`LinkTimeout`, :class:`LinkDown` or a
+a pseudo-terminal) at 115200 8N1. :meth:`KheperaClient.request` sends one command and waits
+for its reply at most ``timeout`` seconds. Before each attempt it discards whatever the robot
+sent unasked (junk); a malformed reply or a timeout is retried ``retries`` times, then raised.
+A reply is only ever taken as the answer to its own request: after an attempt that failed (no
+reply in time, or one that does not parse), the next request first drains the line until it
+is quiet for ``timeout`` seconds (so a late reply is read and dropped, never paired with a
+later request); a line that never goes quiet is a :class:`LinkTimeout`.
+:attr:`KheperaClient.sent_at` is when the request of the last reply was written
+(``time.monotonic()``), for stamping.
+
+Pipelining (a Bluetooth link is a delay line: several requests can be on their way at once):
+:meth:`KheperaClient.submit` writes a command without waiting, :meth:`KheperaClient.collect`
+returns the replies in the order of their requests (the robot answers one line after the
+other and a serial link does not reorder). When the oldest request in flight has no reply
+within ``timeout``, or a line is not its reply, every request in flight is given up (their
+replies are drained before the next command). :meth:`~KheperaClient.request` queues behind
+requests in flight: their replies are read and dropped.
+
+Every method raises :class:`LinkTimeout`, :class:`LinkDown` or a
 :class:`~khepera3.protocol.ReplyError` and nothing else. Lines are cut by the project's one
 framer (:class:`khepera3.framing.LineFramer`). :class:`LinkStats` counts round-trip times and
-errors.
+errors. The protocol and the pipelining: ``docs/khepera3.md``.
 """
 
 from __future__ import annotations
@@ -70,6 +80,8 @@ class LinkStats:
     link_downs: int = 0
     junk_bytes: int = 0
     late_lines: int = 0  # lines drained after a failed attempt (late replies, mostly)
+    given_up: int = 0  # pipelined requests given up on with the oldest one's failure
+    dropped_replies: int = 0  # replies to pipelined requests read by request() and dropped
     rtts: deque[float] = field(default_factory=deque, repr=False)
 
     def add_rtt(self, rtt: float) -> None:
@@ -88,6 +100,16 @@ class LinkStats:
     @property
     def max_rtt(self) -> float:
         return max(self.rtts) if self.rtts else float("nan")
+
+
+@dataclass(frozen=True)
+class InFlight:
+    """A request on its way: its command line, the letter of its reply, when it was written
+    (``time.monotonic()``)."""
+
+    command: bytes
+    expect: str
+    sent_at: float
 
 
 class KheperaCommands:
@@ -189,6 +211,7 @@ class KheperaClient(KheperaCommands):
         self._serial: Any = None
         self._framer = LineFramer()
         self._unsettled = False  # an attempt failed: drain the line before the next one
+        self._in_flight: deque[InFlight] = deque()  # submitted, reply not yet collected
 
     # --- the port ------------------------------------------------------------------------
 
@@ -216,9 +239,11 @@ class KheperaClient(KheperaCommands):
             raise LinkDown(f"cannot open {self.port}: {error}") from error
         self._framer.clear()
         self._unsettled = False
+        self._in_flight.clear()
 
     def close(self) -> None:
-        """Close the port (never raises)."""
+        """Close the port (never raises); what was in flight is forgotten."""
+        self._in_flight.clear()
         port, self._serial = self._serial, None
         if port is not None:
             with contextlib.suppress(Exception):  # a vanished device may fail even to close
@@ -282,64 +307,128 @@ class KheperaClient(KheperaCommands):
             self.stats.junk_bytes += len(held)
         self._unsettled = False
 
-    def _read_line(self, deadline: float) -> bytes:
-        """The next non-empty line (without its terminator) before ``deadline``."""
+    def _next_line(self, until: float) -> bytes | None:
+        """The next non-empty line (without its terminator), or None when none is complete
+        by ``until`` (``time.monotonic()``; a line already received is returned even after
+        it)."""
         port = self._serial
         while True:
             line = self._framer.next_line()
             if line is not None:
                 return line
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                partial = self._framer.pending
-                raise LinkTimeout(
-                    f"{self.port}: no reply within {self.timeout:g} s"
-                    + (f" (partial line {partial[:40]!r})" if partial else "")
-                )
-            if port.timeout is None or port.timeout > remaining:
-                port.timeout = remaining
+            waiting = port.in_waiting
+            if not waiting:
+                remaining = until - time.monotonic()
+                if remaining <= 0:
+                    return None
+                if port.timeout is None or port.timeout > remaining:
+                    port.timeout = remaining
             # An overlong partial line is dropped by the framer: junk.
-            self.stats.junk_bytes += self._framer.push(port.read(max(1, port.in_waiting)))
+            self.stats.junk_bytes += self._framer.push(port.read(max(1, waiting)))
+
+    def _give_up(self) -> None:
+        """Every request in flight is given up on; the line is drained before the next one."""
+        self.stats.given_up += max(0, len(self._in_flight) - 1)
+        self._in_flight.clear()
+        self._unsettled = True
+
+    # --- pipelined requests --------------------------------------------------------------
+
+    @property
+    def in_flight(self) -> int:
+        """Requests submitted whose replies are not collected yet."""
+        return len(self._in_flight)
+
+    def submit(self, command: bytes, expect: str) -> InFlight:
+        """Write ``command`` without waiting for its reply (letter ``expect``), behind the
+        requests already in flight. After a failure the line is first drained until quiet
+        (:class:`LinkTimeout` when it does not go quiet); with nothing in flight, the input
+        already there is discarded first."""
+        if self._serial is None:
+            raise LinkDown(f"{self.port} is not open")
+        try:
+            if self._unsettled:
+                try:
+                    self._drain()
+                except LinkTimeout:
+                    self.stats.timeouts += 1
+                    raise
+            if not self._in_flight:
+                self._flush_input()
+            sent_at = time.monotonic()
+            self._serial.write(command)
+        except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
+            # pyserial reports a vanished device as SerialException or OSError (EIO), and
+            # as TypeError/AttributeError when it closed itself underneath us.
+            raise self._down(failure) from failure
+        self.stats.requests += 1
+        request = InFlight(command, expect, sent_at)
+        self._in_flight.append(request)
+        return request
+
+    def collect(self, wait: float = 0.0) -> tuple[InFlight, Reply] | None:
+        """The oldest request in flight and its parsed reply, when the reply line is complete
+        within ``wait`` s; None when it is not yet (or nothing is in flight). When the oldest
+        request has had no reply for ``timeout`` s (:class:`LinkTimeout`) or the line is not its
+        reply (a :class:`~khepera3.protocol.ReplyError`), every request in flight is given up."""
+        if self._serial is None:
+            raise LinkDown(f"{self.port} is not open")
+        if not self._in_flight:
+            return None
+        oldest = self._in_flight[0]
+        deadline = oldest.sent_at + self.timeout
+        try:
+            line = self._next_line(min(time.monotonic() + wait, deadline))
+        except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
+            raise self._down(failure) from failure
+        if line is None:
+            if time.monotonic() < deadline:
+                return None
+            self.stats.timeouts += 1
+            self._give_up()
+            partial = self._framer.pending
+            raise LinkTimeout(
+                f"{self.port}: no reply to {oldest.command.strip().decode('latin-1')!r} within "
+                f"{self.timeout:g} s"
+                + (f" (partial line {partial[:40]!r})" if partial else "")
+            )
+        try:
+            reply = protocol.parse_reply(line, oldest.expect)
+        except ReplyError:
+            self.stats.protocol_errors += 1
+            self._give_up()
+            raise
+        self._in_flight.popleft()
+        self.stats.replies += 1
+        self.stats.add_rtt(time.monotonic() - oldest.sent_at)
+        self.sent_at = oldest.sent_at
+        return oldest, reply
+
+    # --- one request -----------------------------------------------------------------------
 
     def request(self, command: bytes, expect: str) -> Reply:
         """Send ``command`` and return its parsed reply (letter ``expect``), retrying a
         timeout or a malformed reply ``retries`` times; each attempt after a failed one starts
-        by draining the line until it is quiet (:meth:`_drain`), every attempt by discarding
-        the input already there."""
+        by draining the line until it is quiet (:meth:`_drain`), every attempt with nothing in
+        flight by discarding the input already there. Behind pipelined requests still in
+        flight, their replies are read and dropped."""
         if self._serial is None:
             raise LinkDown(f"{self.port} is not open")
         error: LinkTimeout | ReplyError | None = None
         for attempt in range(self.retries + 1):
             if attempt:
                 self.stats.retries += 1
-            self.stats.requests += 1
             try:
-                if self._unsettled:
-                    self._drain()
-                self._flush_input()
-                if self._serial.timeout != self.timeout:
-                    self._serial.timeout = self.timeout
-                start = time.monotonic()
-                self._serial.write(command)
-                line = self._read_line(start + self.timeout)
-                reply = protocol.parse_reply(line, expect)
-            except LinkTimeout as timeout:
-                self.stats.timeouts += 1
-                self._unsettled = True
-                error = timeout
-                continue
-            except ReplyError as bad:
-                self.stats.protocol_errors += 1
-                self._unsettled = True
-                error = bad
-                continue
-            except (serial.SerialException, OSError, TypeError, AttributeError) as failure:
-                # pyserial reports a vanished device as SerialException or OSError (EIO), and
-                # as TypeError/AttributeError when it closed itself underneath us.
-                raise self._down(failure) from failure
-            self.stats.replies += 1
-            self.stats.add_rtt(time.monotonic() - start)
-            self.sent_at = start
-            return reply
+                mine = self.submit(command, expect)
+                while True:
+                    got = self.collect(wait=self.timeout)
+                    if got is None:
+                        continue  # not yet: collect raises at the oldest one's deadline
+                    request, reply = got
+                    if request is mine:
+                        return reply
+                    self.stats.dropped_replies += 1
+            except (LinkTimeout, ReplyError) as failed:
+                error = failed
         assert error is not None
         raise error

@@ -21,6 +21,17 @@ Never blind: a link given up on while its port is still open gets ``D,0,0`` writ
 (every stop signal of the node) stops the wheels; so the robot never keeps a speed the cycle
 no longer supervises.
 
+Pipelined (``max_in_flight`` > 1, free-running only): the node calls :meth:`~DriverCycle.step`
+far more often than ``rate_hz`` (every :data:`POLL_PERIOD`); each step collects the replies
+that have come (a reading or a wheel speed is reported as soon as its reply is read, with its
+request's time) and, every ``1 / rate_hz`` s, writes the cycle's requests without waiting:
+``D`` (unless a command went out since the last cycle: in this mode
+:meth:`~DriverCycle.accept` sends each command at once), ``N``, and ``E`` every
+``speeds_every`` cycles, in that order of priority while fewer than ``max_in_flight`` are on
+their way (a request that finds no room is skipped, counted in ``pipeline_full``). A reply
+missing for ``request_timeout``, or one that does not parse, gives up every request in flight;
+three such failures in a row, without a reply between them, close the link.
+
 Lock-step (``lockstep``): no step before the controller exists; after the readings no ``D``,
 the step waits for the command answering them: :meth:`~DriverCycle.accept` sends it at once
 and the next step reads again. A command says which reading it answers by that reading's
@@ -40,12 +51,14 @@ from collections import deque
 from collections.abc import Callable
 from typing import Protocol
 
-from khepera3.protocol import Firmware, IrReply, ReplyError, WheelSpeeds
+from khepera3 import protocol
+from khepera3.protocol import Firmware, IrReply, Reply, ReplyError, WheelSpeeds
 from khepera3.robot import limit_wheels, speed_to_units, units_per_m_s, units_to_speed
-from khepera_driver.client import LinkDown, LinkError, LinkTimeout
+from khepera_driver.client import InFlight, LinkDown, LinkError, LinkTimeout
 
 #: Cycles in a row without any reply before the link is closed and reopened.
 SILENT_CYCLES_BEFORE_RECONNECT = 3
+POLL_PERIOD = 0.005  # s between pipelined steps: a reply waits at most this long to be read
 FIRST_BACKOFF = 0.1  # s before the first reconnection attempt; doubles up to the maximum
 RATE_WINDOW = 2.0  # s over which the loop rate is measured
 WARNING_EVERY = 1.0  # s: a repeated warning (same kind) is logged at most this often
@@ -77,6 +90,12 @@ class Link(Protocol):
     def stop(self) -> bool: ...
     def send_stop(self) -> bool: ...
 
+    # pipelining (max_in_flight > 1)
+    @property
+    def in_flight(self) -> int: ...
+    def submit(self, command: bytes, expect: str) -> InFlight: ...
+    def collect(self, wait: float = 0.0) -> tuple[InFlight, Reply] | None: ...
+
 
 class CycleSettings(Protocol):
     """The parameters the cycle uses (the node's settings have them all)."""
@@ -93,6 +112,12 @@ class CycleSettings(Protocol):
     def reconnect_max_interval(self) -> float: ...
     @property
     def lockstep(self) -> bool: ...
+    @property
+    def rate_hz(self) -> float: ...
+    @property
+    def max_in_flight(self) -> int: ...
+    @property
+    def speeds_every(self) -> int: ...
 
 
 class CycleEvents(Protocol):
@@ -133,7 +158,10 @@ class DriverCycle:
         self.backoff = FIRST_BACKOFF  # s, the wait after the next link failure
         self.last_error = ""
         self.counts = {"rejected_commands": 0, "watchdog_stops": 0, "connects": 0, "cycles": 0,
-                       "lockstep_timeouts": 0, "stale_commands": 0}  # fmt: skip
+                       "lockstep_timeouts": 0, "stale_commands": 0,
+                       "pipeline_full": 0}  # fmt: skip
+        #: requests pipelined (free-running with max_in_flight > 1), else stop-and-wait
+        self.pipelined = settings.max_in_flight > 1 and not settings.lockstep
         self._command_time = -math.inf  # clock() when the command arrived
         self._stopped_by_watchdog = True
         self._next_connect = -math.inf
@@ -147,6 +175,12 @@ class DriverCycle:
         self._warned: dict[str, float] = {}
         self._io = threading.Lock()  # one user of the link at a time (step, accept, close)
         self._closed = False
+        # pipelined: clock() when the next cycle's requests are due, cycles since connecting,
+        # whether a D went out since the last cycle, failures in a row without a reply
+        self._next_cycle = -math.inf
+        self._cycle_index = 0
+        self._command_sent = False
+        self._failures = 0
 
     # --- logging ---------------------------------------------------------------------------------
 
@@ -182,7 +216,11 @@ class DriverCycle:
             return
         self.command = limit_wheels(left, right, self.settings.max_wheel_speed)
         self._command_time = self.clock()
-        if self._awaiting_since is not None:
+        if self.pipelined:
+            with self._io:
+                if not self._closed and self.link.is_open:
+                    self._submit_command()
+        elif self._awaiting_since is not None:
             with self._io:
                 if not self._closed and self.link.is_open:
                     self._awaiting_since = self._awaited_stamp = None
@@ -232,7 +270,8 @@ class DriverCycle:
                                  f"({error})")  # fmt: skip
             return
         self.backoff = FIRST_BACKOFF
-        self._silent_cycles = 0
+        self._silent_cycles = self._failures = self._cycle_index = 0
+        self._next_cycle = self.clock()
         self._attempts = 0
         self.counts["connects"] += 1
         fw = f"{self.firmware.version}.{self.firmware.revision}" if self.firmware else "?"
@@ -319,6 +358,9 @@ class DriverCycle:
             if self.clock() >= self._next_connect:
                 self._connect()
             return
+        if self.pipelined:
+            self._pipelined_step()
+            return
         if s.lockstep and self._lockstep_waits():
             return
         replies = 0
@@ -353,11 +395,97 @@ class DriverCycle:
                 self._link_failed(f"no reply in {self._silent_cycles} cycles")
             return
         self._silent_cycles = 0
+        self._count_cycle()
+
+    def _count_cycle(self) -> None:
+        """A cycle done (a reading reported), for the count and the loop rate."""
         self.counts["cycles"] += 1
         now = self.clock()
         self._cycle_times.append(now)
         while self._cycle_times and now - self._cycle_times[0] > RATE_WINDOW:
             self._cycle_times.popleft()
+
+    # --- the pipelined cycle ---------------------------------------------------------------------
+
+    def _submit(self, command: bytes, expect: str) -> bool:
+        """Write a request if fewer than ``max_in_flight`` are on their way (else it is
+        skipped, counted in ``pipeline_full``): whether it was written. Raises
+        :class:`LinkDown`, and :class:`LinkTimeout` when the line does not go quiet."""
+        if self.link.in_flight >= self.settings.max_in_flight:
+            self.counts["pipeline_full"] += 1
+            return False
+        self.link.submit(command, expect)
+        return True
+
+    def _submit_command(self) -> None:
+        """Pipelined: ``D`` with the command to send now, not waited for; a link found down is
+        closed."""
+        try:
+            if self._submit(protocol.encode_set_speed(*self.wheel_command_units()), "d"):
+                self._command_sent = True
+        except LinkTimeout as error:
+            self._pipeline_failed(error)
+        except LinkDown as error:
+            self._link_failed(str(error))
+
+    def _pipeline_failed(self, error: LinkTimeout | ReplyError) -> None:
+        """A reply missing or malformed: the requests in flight were given up; three such
+        failures in a row without a reply close the link."""
+        self.last_error = str(error)
+        self._warn("request", f"{error}")
+        self._failures += 1
+        if self._failures >= SILENT_CYCLES_BEFORE_RECONNECT:
+            self._link_failed(f"{self._failures} failed requests in a row, no reply between")
+
+    def _collect(self) -> None:
+        """Report every reply that has come, in the order of the requests."""
+        f = self.units_per_m_s
+        while self.link.is_open:
+            try:
+                got = self.link.collect()
+            except (LinkTimeout, ReplyError) as error:
+                self._pipeline_failed(error)
+                return
+            if got is None:
+                return
+            request, reply = got
+            self._failures = 0
+            if isinstance(reply, IrReply):
+                self.events.publish_ir(reply, request.sent_at)
+                self._count_cycle()
+            elif isinstance(reply, WheelSpeeds):
+                self.events.publish_speeds(units_to_speed(reply.left, f),
+                                           units_to_speed(reply.right, f),
+                                           request.sent_at)  # fmt: skip
+
+    def _pipelined_step(self) -> None:
+        """Collect the replies that came; when a cycle is due, write its requests."""
+        s = self.settings
+        try:
+            self._collect()
+            now = self.clock()
+            if not self.link.is_open or now < self._next_cycle:
+                return
+            period = 1.0 / s.rate_hz
+            # on schedule; a cycle late by more than a period starts the schedule afresh
+            late = now - self._next_cycle > period
+            self._next_cycle = (now if late else self._next_cycle) + period
+            if not self._command_sent:
+                self._submit_command()
+                if not self.link.is_open:
+                    return
+            self._command_sent = False
+            self._submit(protocol.encode_read_ir(), "n")
+            if self._cycle_index % s.speeds_every == 0:
+                self._submit(protocol.encode_read_speed(), "e")
+            self._cycle_index += 1
+            # a drain of the line (after a failure) held the writes up past the next cycle's
+            # time: the schedule starts afresh, rather than two cycles back to back
+            self._next_cycle = max(self._next_cycle, self.clock() + period / 2)
+        except LinkTimeout as error:  # the line did not go quiet after a failure
+            self._pipeline_failed(error)
+        except LinkDown as error:
+            self._link_failed(str(error))
 
     def loop_rate(self) -> float:
         """Completed cycles per second over the last :data:`RATE_WINDOW` seconds."""

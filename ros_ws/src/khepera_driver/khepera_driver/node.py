@@ -11,6 +11,12 @@ sends the latest wheel command (``D``; ``wheel_cmd``: khepera_msgs/WheelCommand,
 reported on ``/diagnostics`` and reopened with backoff; the wheels are stopped on shutdown,
 before the port closes.
 
+Over Bluetooth (round trips of 100-150 ms) the three requests of a cycle, one after the other,
+take longer than the control period: with ``max_in_flight`` > 1 they are pipelined (written
+without waiting, up to that many on their way, replies matched in order; ``speeds_every``
+reads the wheel speeds every that many cycles), each reading published as soon as its reply is
+read, and each wheel command sent as soon as it arrives.
+
 With ``lockstep`` the cycle waits for the controller: it starts once ``wheel_cmd`` (or
 ``cmd_vel``) has a publisher, and after each reading it sends ``D`` only when the command
 answering that reading arrives (a stop if none does within ``command_timeout``), and only then
@@ -38,11 +44,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState, Range
 
-from gpfrl_ros import declare, param, run
+from gpfrl_ros import ParameterError, declare, param, run
 from khepera3 import robot
 from khepera3.protocol import IrReply
 from khepera_driver.client import KheperaClient, LinkStats
-from khepera_driver.cycle import DriverCycle
+from khepera_driver.cycle import POLL_PERIOD, DriverCycle
 from khepera_msgs.msg import IrReadings, WheelCommand
 
 DIAGNOSTICS_PERIOD = 1.0  # s
@@ -88,6 +94,11 @@ class DriverSettings:
     lockstep: bool = param(
         False, "wait for the command answering each reading before the next cycle"
     )
+    max_in_flight: int = param(
+        1, "requests on their way at once (pipelining; 1 = wait for each reply)",
+        minimum=1, maximum=64,
+    )
+    speeds_every: int = param(1, "read the wheel speeds (E) every this many cycles", minimum=1)
 
 
 class KheperaDriver(Node):
@@ -96,6 +107,12 @@ class KheperaDriver(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("khepera_driver", **kwargs)
         self.settings = s = declare(self, DriverSettings)
+        if s.lockstep and s.max_in_flight > 1:
+            raise ParameterError(
+                "parameter 'max_in_flight': lockstep answers one reading at a time and "
+                f"pipelines nothing; got {s.max_in_flight} with lockstep true (set "
+                "max_in_flight:=1 or lockstep:=false)"
+            )
         self.stats = LinkStats()
         self.client = KheperaClient(s.port, s.baud, s.request_timeout, s.retries, self.stats)
         self.cycle = DriverCycle(self.client, s, self)
@@ -114,11 +131,16 @@ class KheperaDriver(Node):
         self._ranges = [self._range_template(i) for i in range(robot.N_IR)]
 
         self._clock_offset: int | None = None  # ns, the node's clock minus time.monotonic()
-        self.timer = self.create_timer(1.0 / s.rate_hz, self._step)
+        # pipelined: replies are read as they come, the cycle keeps its own schedule
+        period = 1.0 / s.rate_hz
+        self.timer = self.create_timer(
+            min(POLL_PERIOD, period) if self.cycle.pipelined else period, self._step
+        )
         self.diag_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self.get_logger().info(
             f"khepera_driver: port {s.port} at {s.baud} baud, {s.rate_hz:g} Hz"
-            f"{' in lockstep with the controller' if s.lockstep else ''}, "
+            f"{' in lockstep with the controller' if s.lockstep else ''}"
+            f"{f', up to {s.max_in_flight} requests in flight' if self.cycle.pipelined else ''}, "
             f"command timeout {s.command_timeout:g} s, max wheel speed {s.max_wheel_speed:g} m/s"
         )
 
@@ -206,7 +228,11 @@ class KheperaDriver(Node):
                 self.get_logger().warning(
                     f"the loop runs at {rate:.1f} Hz, below 80 % of rate_hz {s.rate_hz:g}: one "
                     f"decision per {1.0 / rate:.2f} s where {1.0 / s.rate_hz:.2f} s is due (round "
-                    f"trips of {st.mean_rtt * 1000:.0f} ms, {REQUESTS_PER_CYCLE} requests a cycle)",
+                    f"trips of {st.mean_rtt * 1000:.0f} ms, " + (
+                        f"up to {s.max_in_flight} requests in flight, "
+                        f"{counts['pipeline_full']} skipped for want of room" if cycle.pipelined
+                        else f"{REQUESTS_PER_CYCLE} requests a cycle one after the other: "
+                        "max_in_flight > 1 pipelines them") + ")",
                     throttle_duration_sec=SLOW_WARNING_EVERY)  # fmt: skip
         else:
             status.level, status.message = DiagnosticStatus.OK, "connected"
@@ -237,6 +263,10 @@ class KheperaDriver(Node):
             "watchdog stops": str(counts["watchdog_stops"]),
             "lockstep": str(s.lockstep).lower(),
             "lockstep timeouts": str(counts["lockstep_timeouts"]),
+            "max in flight": str(s.max_in_flight),
+            "in flight": str(self.client.in_flight),
+            "pipeline full": str(counts["pipeline_full"]),
+            "requests given up": str(st.given_up),
             "stale commands": str(counts["stale_commands"]),
             "last error": cycle.last_error,
         }

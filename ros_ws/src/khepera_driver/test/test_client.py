@@ -179,3 +179,84 @@ def test_socket_urls_work(tmp_path: Path) -> None:
         assert link.firmware() == Firmware(2, 7)
     thread.join(2)
     server.close()
+
+
+# --- pipelined requests ------------------------------------------------------------------
+
+
+def collect_all(client: KheperaClient, n: int, within: float = 2.0) -> list:
+    """``n`` collected (request, reply) pairs, polling as the cycle does."""
+    got: list = []
+    deadline = time.monotonic() + within
+    while len(got) < n and time.monotonic() < deadline:
+        item = client.collect(wait=0.01)
+        if item is not None:
+            got.append(item)
+    return got
+
+
+def test_pipelined_requests_overlap_and_replies_match_in_order(peer: KheperaPeer) -> None:
+    """Over a 120 ms delay line, six requests written without waiting are answered within
+    about one round trip in all (stop-and-wait: six), each reply paired with its own request."""
+    peer.latency = 0.12
+    with KheperaClient(peer.port, timeout=0.25, retries=0) as client:
+        start = time.monotonic()
+        sent = [client.submit(b"N\n", "n") if i % 2 == 0 else client.submit(b"E\n", "e")
+                for i in range(6)]  # fmt: skip
+        assert client.in_flight == 6
+        got = collect_all(client, 6)
+        elapsed = time.monotonic() - start
+    assert [request for request, _ in got] == sent  # in order, each its own
+    assert [reply.timestamp for _, reply in got[::2]] == [1, 2, 3]  # the robot's N counter
+    assert all(isinstance(reply, WheelSpeeds) for _, reply in got[1::2])
+    assert 0.12 <= elapsed < 0.12 + 0.1, elapsed
+    assert client.stats.replies == 6 and client.in_flight == 0
+    assert client.sent_at == sent[-1].sent_at
+
+
+def test_a_pipelined_reply_that_does_not_match_gives_up_every_request(
+    peer: KheperaPeer,
+) -> None:
+    """A line that is not the oldest request's reply (here an 'e' where an 'n' is due): every
+    request in flight is given up, the line drained before the next write, and the next
+    requests are answered as their own again."""
+    peer.latency = 0.05
+    wrong = iter([b"e,1,1\r\n"])  # the first N's reply, then the normal ones
+    peer.script = lambda line: next(wrong, None) if line == b"N" else None
+    with KheperaClient(peer.port, timeout=0.25, retries=0) as client:
+        client.submit(b"N\n", "n")  # answered with the wrong letter
+        for _ in range(3):
+            client.submit(b"E\n", "e")
+        with pytest.raises(ReplyError):
+            collect_all(client, 1)
+        assert client.in_flight == 0 and client.stats.given_up == 3
+        client.submit(b"N\n", "n")  # drains the three late 'e' replies first
+        ((_, reply),) = collect_all(client, 1)
+    assert reply == IrReply(tuple(IR), 1)
+    dropped = client.stats.junk_bytes + 7 * client.stats.late_lines  # read early or drained
+    assert dropped >= 3 * len(b"e,0,0\r\n")  # the three 'e' replies of the given-up requests
+
+
+def test_a_pipelined_request_without_reply_times_out(peer: KheperaPeer) -> None:
+    peer.script = lambda line: b""  # silence
+    with KheperaClient(peer.port, timeout=0.1, retries=0) as client:
+        client.submit(b"N\n", "n")
+        client.submit(b"N\n", "n")
+        start = time.monotonic()
+        assert client.collect() is None  # not yet
+        with pytest.raises(LinkTimeout, match=r"no reply to 'N' within 0\.1 s"):
+            while True:
+                client.collect(wait=0.01)
+        assert time.monotonic() - start < 0.15 and client.in_flight == 0
+
+
+def test_a_request_behind_pipelined_ones_gets_its_own_reply(peer: KheperaPeer) -> None:
+    """The stop at shutdown queues behind the requests in flight: their replies are read and
+    dropped, the stop's own acknowledgement returned."""
+    peer.latency = 0.05
+    with KheperaClient(peer.port, timeout=0.25, retries=0) as client:
+        for _ in range(4):
+            client.submit(b"N\n", "n")
+        assert client.stop()
+        assert client.in_flight == 0 and client.stats.dropped_replies == 4
+    assert peer.received[-1] == b"D,0,0" and peer.wheels == (0, 0)

@@ -4,18 +4,26 @@ What a user relies on: the watchdog stops the wheels ``command_timeout`` after t
 command; a lost link is retried after 0.1, 0.2, 0.4, ... s up to ``reconnect_max_interval``;
 in lock-step each reading waits for its answer (and gets a stop when none comes), and an
 answer to an earlier reading is refused; each reading and wheel speed is reported with the
-time its request was sent; the wheels get ``D,0,0`` before the link closes.
+time its request was sent; the wheels get ``D,0,0`` before the link closes; pipelined over a
+slow link, the loop keeps ``rate_hz`` and each reading is reported one round trip after its
+request.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import pytest
 
-from khepera3.protocol import Firmware, IrReply, WheelSpeeds, WrongFieldCount
-from khepera_driver.client import LinkDown, LinkTimeout
-from khepera_driver.cycle import FIRST_BACKOFF, SILENT_CYCLES_BEFORE_RECONNECT, DriverCycle
+from khepera3.protocol import Ack, Firmware, IrReply, Reply, WheelSpeeds, WrongFieldCount
+from khepera_driver.client import InFlight, LinkDown, LinkTimeout
+from khepera_driver.cycle import (
+    FIRST_BACKOFF,
+    POLL_PERIOD,
+    SILENT_CYCLES_BEFORE_RECONNECT,
+    DriverCycle,
+)
 
 IR = IrReply(tuple(range(100, 111)), 7)
 V3 = 218720.0  # firmware 3 units per m/s
@@ -49,6 +57,9 @@ class FakeLink:
         self.opened_at: list[float] = []
         self.round_trip = 0.0  # s each request takes (the clock moves on by it)
         self.sent_at = float("nan")
+        # pipelined: a delay line; each reply is due round_trip after its request
+        self.pipe: deque[InFlight] = deque()
+        self.timeout = 0.25  # s, the request timeout of collect()
 
     def open(self) -> None:
         self.opened_at.append(self.clock())
@@ -58,6 +69,36 @@ class FakeLink:
 
     def close(self) -> None:
         self.is_open = False
+        self.pipe.clear()
+
+    @property
+    def in_flight(self) -> int:
+        return len(self.pipe)
+
+    def submit(self, command: bytes, expect: str) -> InFlight:
+        assert self.is_open
+        if self.broken:
+            raise LinkDown("EIO")
+        self.sent.append(command.decode().strip())
+        request = InFlight(command, expect, self.clock())
+        self.pipe.append(request)
+        return request
+
+    def collect(self, wait: float = 0.0) -> tuple[InFlight, Reply] | None:
+        assert wait == 0.0 and self.is_open
+        if not self.pipe:
+            return None
+        oldest = self.pipe[0]
+        if self.silent or self.garbage:
+            if self.clock() - oldest.sent_at < self.timeout:
+                return None
+            self.pipe.clear()
+            raise LinkTimeout("no reply")
+        if self.clock() - oldest.sent_at < self.round_trip:
+            return None
+        self.pipe.popleft()
+        replies = {"n": IR, "e": WheelSpeeds(21872, -10936), "d": Ack("d")}
+        return oldest, replies[oldest.expect]
 
     def _request(self, line: str) -> None:
         assert self.is_open
@@ -140,6 +181,9 @@ class Settings:
     speed_factor: float = 0.0
     reconnect_max_interval: float = 2.0
     lockstep: bool = False
+    rate_hz: float = 20.0
+    max_in_flight: int = 1
+    speeds_every: int = 1
 
 
 def make(**settings: object) -> tuple[DriverCycle, FakeLink, Events, Clock]:
@@ -402,3 +446,100 @@ def test_a_port_that_cannot_be_opened_is_said_every_10_s_with_the_usual_causes()
         cycle.step()
         clock.advance(0.01)
     assert events.warnings and "opened but the robot does not answer" in events.warnings[0]
+
+
+def run_for(cycle: DriverCycle, clock: Clock, seconds: float) -> None:
+    """Step every POLL_PERIOD for ``seconds``, as the node does when pipelined."""
+    for _ in range(round(seconds / POLL_PERIOD)):
+        clock.advance(POLL_PERIOD)
+        cycle.step()
+
+
+@pytest.mark.parametrize("round_trip", [0.05, 0.12, 0.15])
+def test_pipelined_the_loop_keeps_its_rate_and_readings_are_one_round_trip_old(
+    round_trip: float,
+) -> None:
+    """At 120 ms round trips stop-and-wait runs 2.8 cycles/s of 20; with up to 12 requests in
+    flight every cycle's N, E and D go out on time and each reading comes one round trip after
+    its request (read within one poll period)."""
+    cycle, link, events, clock = make(max_in_flight=12)
+    link.round_trip = round_trip
+    cycle.accept(0.1, 0.1, "test")
+    start = clock()
+    reported: list[float] = []  # when each reading was reported
+
+    def publish_ir(ir: IrReply, sent_at: float) -> int:
+        reported.append(clock())
+        return Events.publish_ir(events, ir, sent_at)
+
+    events.publish_ir = publish_ir  # type: ignore[method-assign]
+    run_for(cycle, clock, 10.0)
+    assert len(events.readings) == pytest.approx(20 * (10.0 - round_trip), abs=2)
+    assert cycle.loop_rate() == pytest.approx(20.0, rel=0.02)
+    ages = [t - sent for t, sent in zip(reported, events.readings_sent, strict=True)]
+    assert min(ages) >= round_trip and max(ages) <= round_trip + POLL_PERIOD + 1e-9
+    assert events.readings_sent[0] == pytest.approx(start + POLL_PERIOD)  # the first cycle
+    assert len(events.speeds) == len(events.readings)  # speeds_every 1: E every cycle
+    assert cycle.counts["pipeline_full"] == 0 and link.in_flight <= 12
+
+
+def test_stop_and_wait_over_the_same_link_runs_far_below_the_rate() -> None:
+    """The baseline pipelining is measured against: N, E and D one after the other."""
+    cycle, link, _events, _clock = make()
+    link.round_trip = 0.12
+    for _ in range(40):  # the node's timer fires at rate_hz; each step takes 3 round trips
+        cycle.step()
+    assert cycle.loop_rate() == pytest.approx(1 / 0.36, rel=0.01)
+
+
+def test_pipelined_commands_go_out_at_once_and_the_watchdog_still_stops() -> None:
+    cycle, link, _events, clock = make(max_in_flight=12, command_timeout=0.3)
+    link.round_trip = 0.12
+    run_for(cycle, clock, 0.22)  # cycles at 0, 0.05, ..., 0.2 s
+    link.sent.clear()
+    cycle.accept(0.1, 0.1, "test")  # sent at once, not at the next cycle
+    moving = f"D,{round(0.1 * V3)},{round(0.1 * V3)}"
+    assert link.sent == [moving]
+    run_for(cycle, clock, 0.05)  # the next cycle: no second D, its command went out
+    assert link.sent == [moving, "N", "E"]
+    run_for(cycle, clock, 0.5)  # no command since: D every cycle, a stop after 0.3 s
+    d = [c for c in link.sent if c.startswith("D")]
+    assert d[:6] == [moving] * 6 and set(d[6:]) == {"D,0,0"} and len(d) == 11
+    assert cycle.counts["watchdog_stops"] == 1
+
+
+def test_pipelined_speeds_every_and_a_full_pipeline() -> None:
+    """speeds_every 3 reads E every third cycle; with room for 2 requests at 150 ms round
+    trips the D goes first and N or E are skipped (counted), never the command."""
+    cycle, link, events, clock = make(max_in_flight=8, speeds_every=3)
+    link.round_trip = 0.05
+    run_for(cycle, clock, 3.0)
+    assert len(events.speeds) == pytest.approx(len(events.readings) / 3, abs=1)
+    cycle, link, events, clock = make(max_in_flight=2)
+    link.round_trip = 0.15
+    cycle.accept(0.1, 0.1, "test")
+    run_for(cycle, clock, 3.0)
+    d = [c for c in link.sent if c.startswith("D")]
+    assert cycle.counts["pipeline_full"] > 0 and link.in_flight <= 2
+    assert len(events.readings) < 0.5 * 20 * 3  # the limit caps the rate
+    assert len(d) >= len(events.readings)  # the command has priority
+
+
+@pytest.mark.parametrize("fault", ["silent", "garbage", "broken"])
+def test_pipelined_a_failing_link_is_closed_with_a_stop_first(fault: str) -> None:
+    """Three failed replies in a row (each given up on after the request timeout, 0.25 s)
+    close the link, a port that fails closes it at the next write: a stop written first."""
+    cycle, link, events, clock = make(max_in_flight=12)
+    link.round_trip = 0.12
+    cycle.accept(0.1, 0.1, "test")
+    run_for(cycle, clock, 0.5)
+    assert len(events.readings) > 0
+    setattr(link, fault, True)
+    link.sent.clear()
+    start = clock()
+    while link.is_open and clock() - start < 5.0:
+        run_for(cycle, clock, POLL_PERIOD)
+    assert not link.is_open and link.sent[-1] == "D,0,0!"  # written before the port closed
+    bound = 0.05 if fault == "broken" else SILENT_CYCLES_BEFORE_RECONNECT * (0.25 + 0.05)
+    assert clock() - start <= bound + 1e-9
+    assert "lost" in events.warnings[-1]

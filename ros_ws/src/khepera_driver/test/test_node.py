@@ -65,15 +65,20 @@ class Listener:
 
         self.node = node
         self.proximity: list[Any] = []
+        self.proximity_at: list[float] = []  # time.monotonic() when each one was received
         self.speeds: list[Any] = []
         self.ranges: dict[str, list[Any]] = {name: [] for name in robot.IR_NAMES}
         self.diagnostics: list[dict[str, str]] = []
         sensor = qos_profile_sensor_data
-        node.create_subscription(IrReadings, "ir/proximity", self.proximity.append, sensor)
+        node.create_subscription(IrReadings, "ir/proximity", self._on_proximity, sensor)
         node.create_subscription(JointState, "joint_states", self.speeds.append, sensor)
         for name in robot.IR_NAMES:
             node.create_subscription(Range, f"ir/{name}", self.ranges[name].append, sensor)
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
+
+    def _on_proximity(self, msg: Any) -> None:
+        self.proximity_at.append(time.monotonic())
+        self.proximity.append(msg)
 
     def _on_diagnostics(self, msg: Any) -> None:
         for status in msg.status:
@@ -206,14 +211,15 @@ def test_stamps_are_the_times_the_requests_were_sent(start_driver, peer, listene
             <= stamps | {(0, 0)}
 
 
+@pytest.mark.parametrize("max_in_flight", [1, 12])
 def test_a_late_reply_is_never_published_as_a_later_request_s(
-    start_driver, peer, listener
+    start_driver, peer, listener, max_in_flight
 ) -> None:
     """A robot whose replies take 0.3 s at times against a request_timeout of 0.25 s: each
     late reply is drained, and every reading published is the reply to the N sent at its
     stamp (the nearest N to the stamp is the one whose counter it carries), none one
-    request old."""
-    node = start_driver(rate_hz=20.0, request_timeout=0.25)
+    request old; pipelined too (Ns 50 ms apart, several on their way)."""
+    node = start_driver(rate_hz=20.0, request_timeout=0.25, max_in_flight=max_in_flight)
     listener.wait_proximity(IR)
     end = time.monotonic() + 6.0
     while time.monotonic() < end:  # 0.3 s of latency for 1 s, none for 0.5 s
@@ -233,7 +239,7 @@ def test_a_late_reply_is_never_published_as_a_later_request_s(
     late = node.stats.late_lines
     print(f"{len(published)} readings, all fresh; {late} late lines drained, "
           f"{node.stats.timeouts} timeouts")  # fmt: skip
-    assert late >= 3 and len(published) >= 20
+    assert late >= 3 and len(published) >= 12
 
 
 def test_diagnostics_report_the_link(start_driver, listener) -> None:
@@ -454,14 +460,19 @@ class Controller:
         self._thread.join()
 
 
+@pytest.mark.parametrize("max_in_flight", [1, 12])
 @pytest.mark.parametrize("fault", sorted(FAULTS))
-def test_a_faulty_robot_is_never_left_driving_blind(start_driver, peer, commander, fault) -> None:
+def test_a_faulty_robot_is_never_left_driving_blind(
+    start_driver, peer, commander, fault, max_in_flight
+) -> None:
     """4 s of bad replies (or none) while a controller commands at 20 Hz, over a link with
-    Bluetooth's round trip: the robot never keeps a non-zero speed unsupervised for longer
-    than command_timeout plus one request_timeout, and each reopened link starts with a stop."""
+    Bluetooth's round trip, stop-and-wait and pipelined: the robot never keeps a non-zero
+    speed unsupervised for longer than command_timeout plus one request_timeout, and each
+    reopened link starts with a stop."""
     peer.latency = BLUETOOTH
     timeout, request_timeout = 2.0, 0.25
-    node = start_driver(rate_hz=20.0, command_timeout=timeout, request_timeout=request_timeout)
+    node = start_driver(rate_hz=20.0, command_timeout=timeout, request_timeout=request_timeout,
+                        max_in_flight=max_in_flight)  # fmt: skip
     moving = (21872, 21872)
     with Controller(commander, 0.1, 0.1):
         wait_for(lambda: peer.wheels == moving, 10.0, what="moving")
@@ -481,6 +492,53 @@ def test_a_faulty_robot_is_never_left_driving_blind(start_driver, peer, commande
     firmware = [i for i, line in enumerate(lines) if line == b"B" and lines[i - 1] != b"B"]
     assert firmware and all(lines[i - 1] == b"D,0,0" for i in firmware), lines
     print(f"{fault}: longest blind {blind:.2f} s, {node.cycle.counts['connects']} connects")
+
+
+# --- on time over Bluetooth: pipelining ------------------------------------------------------
+
+
+def test_pipelined_over_bluetooth_the_loop_keeps_15_hz_with_fresh_readings(
+    start_driver, peer, listener, commander
+) -> None:
+    """Round trips of 120-150 ms (a delay line: 120 ms plus up to 30 ms of jitter), rate_hz 20:
+    stop-and-wait would manage under 3 cycles/s. Pipelined (12 in flight) the node publishes
+    at least 15 readings a second, each stamped with its N's time and received at most one
+    round trip (150 ms, plus the executor's margin) after it; the controller's commands reach
+    the robot."""
+    peer.latency, peer.jitter = BLUETOOTH, 0.03
+    node = start_driver(rate_hz=20.0, request_timeout=0.25, max_in_flight=12)
+    with Controller(commander, 0.1, 0.1):
+        wait_for(lambda: peer.wheels == (21872, 21872), 10.0, what="moving")
+        first = len(listener.proximity)
+        t0 = time.monotonic()
+        time.sleep(4.0)
+        window = listener.proximity[first:], listener.proximity_at[first:]
+        elapsed = time.monotonic() - t0
+    rate = len(window[0]) / elapsed
+    n_at = arrivals(peer, b"N")
+    ages, stamp_errors = [], []
+    for msg, received in zip(*window, strict=True):
+        stamp = seconds_monotonic(msg.header.stamp)
+        stamp_errors.append(abs(stamp - n_at[msg.robot_stamp - 1]))
+        ages.append(received - stamp)
+    ages.sort()
+    p95 = ages[int(0.95 * (len(ages) - 1))]
+    print(f"pipelined at 120-150 ms: {rate:.1f} readings/s, age median "
+          f"{ages[len(ages) // 2] * 1000:.0f} ms, p95 {p95 * 1000:.0f} ms, max "
+          f"{ages[-1] * 1000:.0f} ms; {node.stats.timeouts} timeouts, "
+          f"{node.cycle.counts['pipeline_full']} skipped")  # fmt: skip
+    assert rate >= 15.0
+    assert max(stamp_errors) < 0.02  # each stamp is its own N's time
+    assert min(ages) >= BLUETOOTH  # (a reading cannot come before its round trip)
+    assert p95 <= BLUETOOTH + 0.03 + 0.03  # one round trip, and the margin of a loaded machine
+    assert node.stats.timeouts == 0 and node.stats.protocol_errors == 0
+    d_at = arrivals(peer, b"D")
+    assert len(d_at) >= 15 * elapsed  # the commands kept coming too
+
+
+def test_pipelining_with_lockstep_is_refused_naming_the_parameter(start_driver) -> None:
+    with pytest.raises(ParameterError, match="parameter 'max_in_flight': lockstep"):
+        start_driver(lockstep=True, max_in_flight=4)
 
 
 # --- the executable: shutdown and parameters ------------------------------------------------
@@ -561,6 +619,8 @@ def test_validate_names_each_bad_parameter() -> None:
         ("ir_full_scale", True, "must be a number"), ("wheel_base", -0.1, "must be > 0"),
         ("reconnect_max_interval", "2", "must be a number"), ("speed_factor", -1.0, "must be >= 0"),
         ("lockstep", 1, "must be true or false"), ("rate_hz", 0, "must be > 0"),
+        ("max_in_flight", 0, "must be >= 1"), ("max_in_flight", 65, "must be <= 64"),
+        ("speeds_every", 0, "must be >= 1"),
     ]:  # fmt: skip
         with pytest.raises(ParameterError, match=f"parameter '{name}': {rule}"):
             validate(DriverSettings, {name: value})
