@@ -47,7 +47,7 @@
     # s: after a link fault the port is reopened after 0.1 s, then 0.2, 0.4, ... up to this.
     reconnect_max_interval: 2.0
     # true: wait for the controller. The first cycle starts once wheel_cmd or cmd_vel has a
-    # publisher; after each reading D is sent when the command answering it arrives (a
+    # publisher and ir/proximity a matched subscriber; after each reading D is sent when the command answering it arrives (a
     # wheel_cmd carrying the reading's stamp; one answering an earlier reading is refused; a
     # stop after command_timeout), then the next cycle starts. With the simulator's
     # step_on_request this makes a run deterministic; on the real robot the wheels keep the

@@ -132,7 +132,8 @@ class CycleEvents(Protocol):
         the reading's stamp (ns), which a command answering it carries."""
 
     def controller_present(self) -> bool:
-        """Lock-step: whether a controller (a wheel command publisher) exists."""
+        """Lock-step: whether a controller exists (a wheel command publisher, and a
+        subscription that will get the readings)."""
 
     def log_info(self, message: str) -> None: ...
     def log_warning(self, message: str) -> None: ...
@@ -318,7 +319,8 @@ class DriverCycle:
             self._controller_seen = self.events.controller_present()
             if not self._controller_seen:
                 self._warn("waiting", "lockstep: waiting for a publisher on wheel_cmd or "
-                           "cmd_vel", WAITING_EVERY, info=True)  # fmt: skip
+                           "cmd_vel and a subscriber on ir/proximity", WAITING_EVERY,
+                           info=True)  # fmt: skip
                 return True
         if self._awaiting_since is None:
             return False

@@ -18,13 +18,14 @@ reads the wheel speeds every that many cycles), each reading published as soon a
 read, and each wheel command sent as soon as it arrives.
 
 With ``lockstep`` the cycle waits for the controller: it starts once ``wheel_cmd`` (or
-``cmd_vel``) has a publisher, and after each reading it sends ``D`` only when the command
-answering that reading arrives (a stop if none does within ``command_timeout``), and only then
-starts the next cycle. A ``wheel_cmd`` answers the reading whose stamp its header carries: one
-answering an earlier reading is refused as stale (a zero stamp, or ``cmd_vel``, answers the
-reading awaiting an answer). Against the simulator in ``step_on_request`` mode, which advances one
-control period per ``N``, this makes a run independent of the timing of the processes: the
-same seeds give the same run. The protocol and the robot's units: ``docs/khepera3.md``.
+``cmd_vel``) has a publisher and ``ir/proximity`` a matched subscription, and after each
+reading it sends ``D`` only when the command answering that reading arrives (a stop if none
+does within ``command_timeout``), and only then starts the next cycle. A ``wheel_cmd`` answers
+the reading whose stamp its header carries: one answering an earlier reading is refused as
+stale (a zero stamp, or ``cmd_vel``, answers the reading awaiting an answer). Against the
+simulator in ``step_on_request`` mode, which advances one control period per ``N``, this makes
+a run independent of the timing of the processes: the same seeds give the same run. The
+protocol and the robot's units: ``docs/khepera3.md``.
 
     ros2 run khepera_driver khepera_driver --ros-args -p port:=/dev/rfcomm0
 """
@@ -163,7 +164,11 @@ class KheperaDriver(Node):
     # --- what the cycle reports (khepera_driver.cycle.CycleEvents) -------------------------------
 
     def controller_present(self) -> bool:
-        return self.count_publishers("wheel_cmd") + self.count_publishers("cmd_vel") > 0
+        """A publisher of commands, and a subscription matched to the readings: a reading
+        published before the controller's subscription matched would be lost, and answered
+        only by the lock-step's timeout (a stop), off the seed's path."""
+        commands = self.count_publishers("wheel_cmd") + self.count_publishers("cmd_vel")
+        return commands > 0 and self.proximity_pub.get_subscription_count() > 0
 
     def log_info(self, message: str) -> None:
         self.get_logger().info(message)

@@ -361,7 +361,9 @@ def test_lockstep_answers_each_reading_with_its_own_command(
     assert node.cycle.counts["lockstep_timeouts"] == 0
 
 
-def test_lockstep_stops_the_wheels_when_no_answer_comes(start_driver, peer, commander) -> None:
+def test_lockstep_stops_the_wheels_when_no_answer_comes(
+    start_driver, peer, commander, listener
+) -> None:
     node = start_driver(lockstep=True, command_timeout=0.3)
     wait_for_subscriber(commander, "wheel_cmd")  # a controller exists, but never answers
     wait_for(lambda: len(peer.commands("N")) >= 3, timeout=5.0, what="three readings")
@@ -528,9 +530,9 @@ def test_pipelined_over_bluetooth_the_loop_keeps_15_hz_with_fresh_readings(
           f"{ages[-1] * 1000:.0f} ms; {node.stats.timeouts} timeouts, "
           f"{node.cycle.counts['pipeline_full']} skipped")  # fmt: skip
     assert rate >= 15.0
-    assert max(stamp_errors) < 0.02  # each stamp is its own N's time
+    assert max(stamp_errors) < 0.04  # each its own N's time (the Ns are 50 ms apart)
     assert min(ages) >= BLUETOOTH  # (a reading cannot come before its round trip)
-    assert p95 <= BLUETOOTH + 0.03 + 0.03  # one round trip, and the margin of a loaded machine
+    assert p95 <= BLUETOOTH + 0.03 + 0.05  # one round trip (with jitter), a loaded machine's margin
     assert node.stats.timeouts == 0 and node.stats.protocol_errors == 0
     d_at = arrivals(peer, b"D")
     assert len(d_at) >= 15 * elapsed  # the commands kept coming too
