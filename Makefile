@@ -78,6 +78,7 @@ bench: $(BUILD_STAMP)
 	  python -m benchmarks.gridworld && \
 	  python -m benchmarks.khepera_sim_speed && \
 	  python -m benchmarks.driver_loop && \
+	  python -m benchmarks.recorder_memory && \
 	  python -m benchmarks.khepera_learning && \
 	  tools/isolated python -m benchmarks.node_latency && \
 	  tools/isolated python -m benchmarks.recorder_throughput

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import re
 import signal
 import time
 import uuid
@@ -169,7 +170,7 @@ def test_recording_opens_with_the_mcap_reader_and_every_message_decodes(
     for topic, messages in sent.items():
         assert decoded[topic] == messages  # same messages, same order, same count
     _check_with_rosbags(path, sent)
-    assert "dropped 0," in recorder.output()
+    assert re.search(r"dropped (at least )?0,", recorder.output())  # (/rosout: many publishers)
 
 
 def _check_with_rosbags(path: Path, sent: dict[str, list[Any]]) -> None:
