@@ -15,9 +15,11 @@ True
 
 from __future__ import annotations
 
+import importlib
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
@@ -33,7 +35,10 @@ PRIMITIVES = frozenset(
     }
 )  # fmt: skip
 
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+#: ROS 2 names (as rosidl checks them): packages lower case with single inner underscores,
+#: types CamelCase. Nothing else is ever looked up, opened or imported.
+_PACKAGE = re.compile(r"^[a-z][a-z0-9_]*$")
+_TYPE = re.compile(r"^[A-Z][A-Za-z0-9]*$")
 
 
 class SchemaError(LookupError):
@@ -43,14 +48,46 @@ class SchemaError(LookupError):
 def split_type(type_name: str) -> tuple[str, str]:
     """``("pkg", "Type")`` from ``pkg/msg/Type`` or ``pkg/Type``.
 
-    Raises :class:`SchemaError` for anything else (services, actions, malformed names).
+    Raises :class:`SchemaError` for anything else (services, actions, malformed names): the
+    package must be a ROS package name (``[a-z][a-z0-9_]*``, no ``__``, no trailing ``_``),
+    the type a ROS type name (``[A-Z][A-Za-z0-9]*``).
     """
     parts = type_name.split("/")
     if len(parts) == 3 and parts[1] == "msg":
         parts = [parts[0], parts[2]]
-    if len(parts) != 2 or not all(_NAME.match(p) for p in parts):
+    if (
+        len(parts) != 2
+        or not _PACKAGE.match(parts[0])
+        or "__" in parts[0]
+        or parts[0].endswith("_")
+        or not _TYPE.match(parts[1])
+    ):
         raise SchemaError(f"not a message type name (pkg/msg/Type): {type_name!r}")
     return parts[0], parts[1]
+
+
+def message_class(type_name: str) -> Any:
+    """The Python class of the message type ``pkg/msg/Type`` (or ``pkg/Type``).
+
+    A type name comes from data (a recording's schema, the graph), so it is resolved only
+    among the message packages of the ament index: the name must be a ROS type name
+    (:func:`split_type`) and ``<prefix>/share/<pkg>/msg/<Type>.msg`` must exist under an
+    ``AMENT_PREFIX_PATH`` prefix (:func:`find_msg_file`); only then is ``<pkg>.msg``
+    imported. Raises :class:`SchemaError` naming the type otherwise, having imported nothing.
+    """
+    package, name = split_type(type_name)
+    find_msg_file(package, name)
+    try:
+        kind = getattr(importlib.import_module(f"{package}.msg"), name)
+    except (ImportError, AttributeError) as error:
+        raise SchemaError(
+            f"{package}/msg/{name}: defined in the ament index, but its Python module "
+            f"{package}.msg does not provide it ({error})"
+        ) from None
+    fields = getattr(kind, "get_fields_and_field_types", None)
+    if not isinstance(kind, type) or not callable(fields):
+        raise SchemaError(f"{package}/msg/{name}: {package}.msg.{name} is not a message class")
+    return kind
 
 
 def find_msg_file(package: str, name: str) -> Path:

@@ -20,7 +20,6 @@ warned about as they happen and summed up at exit.
 
 from __future__ import annotations
 
-import importlib
 import sys
 import threading
 import time
@@ -41,6 +40,7 @@ from gpfrl_bringup.mcap_schemas import (
     PROFILE,
     SCHEMA_ENCODING,
     SchemaError,
+    message_class,  # type names resolved in the ament index only; importable from here too
     message_definition,
 )
 from gpfrl_ros import declare, param, run, spin_until
@@ -53,12 +53,6 @@ _COMPRESSION = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
 }
-
-
-def message_class(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type`` (raises ``ImportError``/``AttributeError``)."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 @dataclass

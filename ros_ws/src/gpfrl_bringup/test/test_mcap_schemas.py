@@ -118,3 +118,35 @@ def test_the_workspace_s_own_messages_decode_from_their_schema_alone(ros_workspa
         assert list(theirs.proximity) == [0.5, 1.0] and theirs.robot_stamp == 42
     else:
         assert (theirs.left, theirs.right) == (0.25, -0.125)
+
+
+def test_message_classes_resolve_only_among_the_ament_index_s_message_packages(ros_workspace):
+    """A type name from data (a file's schema, the graph) is never imported as it is: `this`
+    (which prints the Zen of Python when imported) and names that are not ROS names are
+    refused, naming the type, without importing anything; the recorder's name is the same."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+from gpfrl_bringup.mcap_schemas import SchemaError
+from gpfrl_bringup.recorder import message_class
+for name in ["this/msg/Foo", "this/Foo", "os/msg/Path", "sensor_msgs/msg/../Range",
+             "sensor_msgs/msg/range", "Sensor_msgs/msg/Range", "sensor_msgs/srv/Range",
+             "sensor_msgs/msg/Rangeish", "sensor__msgs/msg/Range"]:
+    try:
+        message_class(name)
+    except SchemaError as error:
+        assert name.split("/")[0] in str(error), (name, error)
+        print("refused", name)
+    else:
+        print("RESOLVED", name)
+assert "this" not in sys.modules and "os.msg" not in sys.modules
+print(message_class("sensor_msgs/msg/Range").__module__)
+print(message_class("khepera_msgs/msg/IrReadings").__name__)
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "Beautiful is better than ugly" not in result.stdout
+    assert "RESOLVED" not in result.stdout and result.stdout.count("refused ") == 9
+    assert result.stdout.endswith("sensor_msgs.msg._range\nIrReadings\n")
