@@ -24,6 +24,8 @@ setup(
         "console_scripts": [
             "mcap_record = gpfrl_bringup.recorder:main",
             "mcap_play = gpfrl_bringup.player:main",
+            "mcap_recover = gpfrl_bringup.recover:main",
+            "mcap_info = gpfrl_bringup.info:main",
             "khepera_demo = gpfrl_bringup.khepera_demo:main",
         ]
     },

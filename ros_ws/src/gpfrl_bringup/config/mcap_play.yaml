@@ -13,7 +13,8 @@
     input: ""
     # Speed factor (2: twice as fast). > 0.
     rate: 1.0
-    # Topics to play; empty: every recorded topic. Remap as usual (-r /ir:=/ir_replay).
+    # Topics to play, by their recorded names; empty: every recorded topic. Remaps
+    # (-r /ir:=/ir_replay) rename the published topics only.
     topics: []
     # Play again from the start at the end.
     loop: false
@@ -23,3 +24,5 @@
     wait_for_subscribers: 0
     # Longest wait for those subscribers, s, then play anyway (with a warning). >= 0.
     wait_timeout: 10.0
+    # Longest pause played, s of recording: a longer log-time gap is cut to it (warned). > 0.
+    max_gap: 5.0
