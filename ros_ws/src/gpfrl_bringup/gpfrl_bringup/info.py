@@ -220,8 +220,9 @@ def report(info: FileInfo) -> list[str]:
         lines.append(f"  note:     {info.note}")
     lines += [f"  {chunk.describe(info.path.name)}" for chunk in info.corrupt]
     for name, values in sorted(info.metadata.items()):
-        if name != RECORDER_METADATA:
-            pairs = ", ".join(f"{k}={v}" for k, v in values.items())
+        shown = {k: v for k, v in values.items() if not k.startswith(DROPPED)}
+        if shown:  # the recorder's drop counts are shown above and per topic
+            pairs = ", ".join(f"{k}={v}" for k, v in shown.items())
             lines.append(f"  metadata {name}: {pairs}")
     lines.append(f"  topics:   {len(info.topics)}")
     return lines + _topic_lines(info.topics)

@@ -157,7 +157,8 @@ class Copy:
 
 
 def recover(source: Path, target: Path, force: bool = False) -> str:
-    """Write the readable part of ``source`` to ``target``; the one-line report.
+    """Write the readable part of ``source`` to ``target``; returns the report (a line, and
+    one more for each thing lost).
 
     Raises :class:`BadInput` for input refused, ``OSError`` when the output cannot be written.
     """
