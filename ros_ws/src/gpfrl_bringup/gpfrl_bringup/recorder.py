@@ -30,7 +30,6 @@ from __future__ import annotations
 import contextlib
 import difflib
 import errno
-import importlib
 import os
 import sys
 import threading
@@ -52,6 +51,7 @@ from gpfrl_bringup.mcap_schemas import (
     PROFILE,
     SCHEMA_ENCODING,
     SchemaError,
+    message_class,  # type names resolved in the ament index only; importable from here too
     message_definition,
 )
 from gpfrl_ros import declare, param, run, spin_until
@@ -154,12 +154,6 @@ class ReservedFile:
         finally:
             os.close(self._fd)
             self.release()
-
-
-def message_class(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type`` (raises ``ImportError``/``AttributeError``)."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 @dataclass
