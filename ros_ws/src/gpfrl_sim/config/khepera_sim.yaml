@@ -43,6 +43,10 @@
     # Against an obstacle the wheels slip (E and R report the commanded motion) when true;
     # false: they stall as the body does (E and R report the motion made).
     wheels_slip: false
+    # Coulomb friction of a contact: the body slides along an obstacle it meets at an angle,
+    # by the part of its motion along the surface less this times the part into it, so a
+    # head-on push stalls. < 0: the body stops dead at the contact (the earlier model).
+    contact_friction: 0.3
     # Faults on demand. Round trip, s: each reply is due this long after its request arrived,
     # requests in flight overlapping (a delay line, as over Bluetooth). >= 0.
     fault_latency: 0.0

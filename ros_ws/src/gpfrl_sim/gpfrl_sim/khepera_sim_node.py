@@ -69,6 +69,9 @@ class KheperaSimSettings:
                                      "units)", minimum=0.0)  # fmt: skip
     wheels_slip: bool = param(False, "against an obstacle the wheels slip (E, R: the commanded "
                               "motion) instead of stalling")  # fmt: skip
+    contact_friction: float = param(0.3, "Coulomb friction of a contact: the body slides along "
+                                    "an obstacle, braked by this times its push into it; < 0: "
+                                    "it stops dead at the contact")  # fmt: skip
     fault_latency: float = param(0.0, "round trip (s): each reply is due this long after its "
                                  "request arrived, requests in flight overlapping (a delay "
                                  "line, as a Bluetooth link is)", minimum=0.0,
@@ -133,7 +136,8 @@ class KheperaSimNode(Node):
             raise ParameterError(f"parameter 'world': {error}") from None
         params = KheperaSimParams(firmware_version=version, noise=s.noise,
                                   braitenberg_speed=s.braitenberg_speed,
-                                  wheels_slip=s.wheels_slip)  # fmt: skip
+                                  wheels_slip=s.wheels_slip,
+                                  contact_friction=s.contact_friction)  # fmt: skip
         try:
             self.sim = KheperaSim(world, params, seed=seed)
         except ValueError as error:

@@ -213,6 +213,32 @@ def test_ring_sensors_see_obstacles_on_their_side_and_ground_sensors_the_floor()
     assert (readings[9], readings[10]) == (300, 1500)  # ground-right on the patch, left not
 
 
+@pytest.mark.parametrize("angle_deg", [20.0, 45.0, 70.0, 90.0])
+def test_a_body_meeting_a_wall_at_an_angle_slides_along_it(angle_deg: float) -> None:
+    """Driving into the wall at x = 0.5 at ``angle_deg`` from it: the body touches and then
+    glides along it by the motion's part along the wall less friction (0.3 x the part into
+    it), never passing through; head on (90 deg) it stalls, as before sliding."""
+    a = math.radians(angle_deg)
+    world = world_from_dict({"bounds": [-1.0, -1.0, 0.5, 1.0],
+                             "start": {"x": 0.5 - RADIUS - 0.001, "y": 0.0,
+                                       "yaw": 90.0 - angle_deg}})  # fmt: skip
+    sim = KheperaSim(world, KheperaSimParams(noise=False))
+    stuck = KheperaSim(world, KheperaSimParams(noise=False, contact_friction=-1.0))
+    for robot in (sim, stuck):
+        robot.set_speeds(20000, 20000)  # 139 mm/s straight on
+        robot.advance(1.0, 0.02)
+    v = 20000 / 144.01 / 1000  # m/s
+    along, into = v * math.cos(a), v * math.sin(a)
+    expected = max(0.0, along - 0.3 * into) * 1.0  # m in the second
+    assert sim.pose[0] <= 0.5 - RADIUS + 1e-9 and sim.in_contact
+    assert sim.pose[1] == pytest.approx(expected, abs=0.01)
+    assert abs(stuck.pose[1]) <= 0.001 / math.tan(a) + 1e-4  # stopped dead at the touch
+    assert sim.collisions == 1
+    # the wheels report the motion made along the heading (the slide's part of it)
+    reported = sum(sim.wheel_speeds()) / 2 / 144.01 / 1000
+    assert reported == pytest.approx(expected * math.cos(a), abs=0.003)
+
+
 def test_braitenberg_turns_away_and_stops() -> None:
     world = world_from_dict({"bounds": [-1, -1, 1, 1],
                              "walls": [{"from": [-0.5, 0.1], "to": [0.5, 0.1]}]})  # fmt: skip

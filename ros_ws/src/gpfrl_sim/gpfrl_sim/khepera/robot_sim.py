@@ -11,9 +11,13 @@ Model:
   firmware 3.0). The body moves on the exact arc of the two wheel speeds.
 * Collisions: the body is a disc of radius ``COLLISION_RADIUS`` (``BODY_DIAMETER`` / 2, or the
   ring of sensors where it sticks out: 67.4 mm); a move that would bring it closer to a
-  wall, box or cylinder than its radius is cut (by bisection) where it touches, and the
-  translation stops for the rest of the step; turning on the spot is always possible (the
-  body is round). ``collisions`` counts the steps that start a contact. The wheels keep their
+  wall, box or cylinder than its radius is cut (by bisection) where it touches. The rest of
+  the move then slides along the obstacle, as a round body does: its part along the surface
+  (the tangent at the contact, from the clearance's gradient), less Coulomb friction of
+  ``contact_friction`` times its part into the surface, so a push at a shallow angle glides
+  and a head-on push stalls. ``contact_friction`` < 0 is the earlier model: the translation
+  stops for the rest of the step. Turning on the spot is always possible (the body is
+  round). ``collisions`` counts the steps that start a contact. The wheels keep their
   motion the body made when blocked (they stall; ``wheels_slip`` makes them slip instead, then
   ``E`` and ``R`` report the commanded motion).
 * Ring IR sensors (0-8): each casts ``ir_rays`` rays over ``IR_FIELD_OF_VIEW`` against the
@@ -74,18 +78,40 @@ BRAITENBERG_OFF, BRAITENBERG_IR, BRAITENBERG_US = -1, 0, 1
 
 
 @kernel
+def _advance(
+    x0: float, y0: float, dx: float, dy: float, radius: float, segments: NDArray[np.float64],
+    circles: NDArray[np.float64],
+) -> float:  # fmt: skip
+    """The largest fraction of the move (dx, dy) from (x0, y0) that keeps the body's clearance
+    (by bisection; 1 when the whole move is free)."""
+    if clearance(x0 + dx, y0 + dy, segments, circles) >= radius:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if clearance(x0 + mid * dx, y0 + mid * dy, segments, circles) >= radius:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
 def move(
     pose: NDArray[np.float64], v_left: float, v_right: float, dt: float, base: float,
     radius: float, segments: NDArray[np.float64], circles: NDArray[np.float64],
-    max_substep: float,
+    max_substep: float, friction: float,
 ) -> bool:  # fmt: skip
     """Drive the pose [x, y, yaw] for ``dt`` s at wheel speeds (m/s) in place; a move into an
-    obstacle stops where the body touches it. Returns True when the body was blocked."""
+    obstacle stops where the body touches it and slides along it (``friction`` >= 0, the
+    Coulomb coefficient of the contact; < 0: no sliding, the translation stops for the rest
+    of the step). Returns True when the body touched an obstacle."""
     v = 0.5 * (v_left + v_right)
     w = (v_right - v_left) / base
     n = max(1, math.ceil(abs(v) * dt / max_substep))
     h = dt / n
     blocked = False
+    eps = 1e-6  # m, the step of the clearance gradient (the contact normal)
     for _ in range(n):
         yaw0 = pose[2]
         turn = w * h
@@ -96,23 +122,44 @@ def move(
             dx = v / w * (math.sin(yaw0 + turn) - math.sin(yaw0))
             dy = -v / w * (math.cos(yaw0 + turn) - math.cos(yaw0))
         pose[2] = yaw0 + turn
-        if blocked or (dx == 0.0 and dy == 0.0):
+        if (blocked and friction < 0.0) or (dx == 0.0 and dy == 0.0):
             continue
         x0, y0 = pose[0], pose[1]
-        if clearance(x0 + dx, y0 + dy, segments, circles) >= radius:
-            pose[0] = x0 + dx
-            pose[1] = y0 + dy
+        f = _advance(x0, y0, dx, dy, radius, segments, circles)
+        pose[0] = x0 + f * dx
+        pose[1] = y0 + f * dy
+        if f >= 1.0:
             continue
-        lo, hi = 0.0, 1.0
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if clearance(x0 + mid * dx, y0 + mid * dy, segments, circles) >= radius:
-                lo = mid
-            else:
-                hi = mid
-        pose[0] = x0 + lo * dx
-        pose[1] = y0 + lo * dy
         blocked = True
+        if friction < 0.0:
+            continue
+        # slide: the rest of the move along the surface, less friction
+        cx, cy = pose[0], pose[1]
+        nx = (clearance(cx + eps, cy, segments, circles)
+              - clearance(cx - eps, cy, segments, circles))  # fmt: skip
+        ny = (clearance(cx, cy + eps, segments, circles)
+              - clearance(cx, cy - eps, segments, circles))  # fmt: skip
+        norm = math.hypot(nx, ny)
+        if norm == 0.0:
+            continue
+        nx, ny = nx / norm, ny / norm  # away from the obstacle
+        rx, ry = (1.0 - f) * dx, (1.0 - f) * dy
+        into = rx * nx + ry * ny
+        if into >= 0.0:
+            continue  # (moving away: the bisection's last sliver, nothing to slide)
+        tx, ty = rx - into * nx, ry - into * ny
+        along = math.hypot(tx, ty)
+        glide = along + friction * into  # Coulomb: the push into the surface brakes
+        if along == 0.0 or glide <= 0.0:
+            continue  # head on, or too steep: it stalls
+        sx, sy = tx / along * glide, ty / along * glide
+        # from a hair off the surface (at the contact a move along it would round to a touch)
+        cx, cy = cx + 1e-7 * nx, cy + 1e-7 * ny
+        if clearance(cx, cy, segments, circles) < radius:
+            continue
+        g = _advance(cx, cy, sx, sy, radius, segments, circles)
+        pose[0] = cx + g * sx
+        pose[1] = cy + g * sy
     pose[2] = math.atan2(math.sin(pose[2]), math.cos(pose[2]))
     return blocked
 
@@ -166,6 +213,10 @@ class KheperaSimParams:
     #: Against an obstacle the wheels slip (E and R report the commanded motion) when True;
     #: when False (default) they stall as the body does: E and R report the motion made.
     wheels_slip: bool = False
+    #: Coulomb friction of a contact: the body slides along an obstacle by the part of its
+    #: motion along the surface less this times the part into it (a head-on push stalls);
+    #: < 0: it stops dead at the contact (the model before sliding).
+    contact_friction: float = 0.3
 
     def validate(self) -> None:
         if self.body_radius <= 0 or self.wheel_base <= 0 or self.max_substep <= 0:
@@ -174,6 +225,8 @@ class KheperaSimParams:
             raise ValueError(f"ir_rays must be >= 1, got {self.ir_rays}")
         if not 0.0 <= self.ir_side_gain <= 1.0:
             raise ValueError(f"ir_side_gain must be in [0, 1], got {self.ir_side_gain}")
+        if not math.isfinite(self.contact_friction):
+            raise ValueError(f"contact_friction must be finite, got {self.contact_friction}")
 
 
 class KheperaSim:
@@ -264,7 +317,7 @@ class KheperaSim:
         before = self.pose.copy()
         blocked = move(self.pose, v[0], v[1], dt, self.params.wheel_base,
                        self.params.body_radius, self.world.segments, self.world.circles,
-                       self.params.max_substep)  # fmt: skip
+                       self.params.max_substep, self.params.contact_friction)  # fmt: skip
         if blocked and not self.in_contact:
             self.collisions += 1
         self.in_contact = bool(blocked)
