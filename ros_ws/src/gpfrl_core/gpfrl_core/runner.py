@@ -36,7 +36,8 @@ class Task(Protocol):
         ...
 
     def command(self, u: ArrayLike) -> NDArray[np.float64]:
-        """The plant's command (SI units) for the learner's output ``u``."""
+        """The plant's command (SI units) for the learner's output ``u`` (0 for 0: what is
+        sent when the output is not finite)."""
         ...
 
     def reset(self) -> None:
@@ -98,6 +99,8 @@ class Runner:
                 u = self.learner.step(x, r)
             else:
                 u = self.learner.exploit(x)
+        if not np.all(np.isfinite(u)):  # the task notes the command sent, so give it 0
+            return Step(self.task.command(np.zeros_like(u)), r, True, new_trial)
         command = self.task.command(u)
         if np.all(np.isfinite(command)):
             return Step(command, r, False, new_trial)

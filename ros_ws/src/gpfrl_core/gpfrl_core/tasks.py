@@ -2,14 +2,15 @@
 
 Each task class implements the interface :class:`gpfrl_core.runner.Task` (inputs from an
 observation, failure, reward, command, reset), which :class:`gpfrl_core.runner.Runner` drives
-for the node and the benchmarks alike. A task file (``tasks/<task>.yaml``) names the
+for the node and the benchmarks alike. An observation that no plant can report (not finite, of
+the wrong size, or beyond the plausible bounds below) is refused with a ValueError before it
+changes anything: it never reaches the learner. A task file (``tasks/<task>.yaml``) names the
 learner configuration and the task's own settings. Everything here is plain Python over numpy
 (no ROS), so the node, the tests and the benchmarks share it.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,11 +30,40 @@ from gpfrl_core.config import (
     shipped_file,
     shipped_learner,
 )
-from khepera3.robot import RING_HEADINGS_DEG, limit_wheels
+from khepera3.robot import RING_HEADINGS_DEG, TOP_WHEEL_SPEED, limit_wheels
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
 STALL_MIN_SPEED = 0.25
+
+# --- plausible bounds of what the plants report (SI): a value beyond them is a broken message,
+# not a state, and is refused (each is several times anything its plant can reach).
+#: |wheel speed| (m/s) a Khepera III reports: three times the fastest a wheel can turn (1 m/s).
+PLAUSIBLE_WHEEL_SPEED = 3.0 * TOP_WHEEL_SPEED
+#: |x| (m), |x_dot| (m/s), |theta| (rad), |theta_dot| (rad/s) of the cart-pole: the track ends at
+#: 2.4 m, the pole fails at 0.21 rad, and a 10 N push does not reach 10 m/s or 10 rad/s first.
+PLAUSIBLE_CARTPOLE = 100.0
+#: |angle| and |reference| (rad) of the DC motor's output shaft: 160 turns.
+PLAUSIBLE_DC_ANGLE = 1000.0
+#: |speed| (rad/s) of the output shaft: ten times the bare motor's no-load 924 rad/s.
+PLAUSIBLE_DC_SPEED = 1.0e4
+#: |time| (s) of a DC-motor state: beyond any ROS stamp (int32 seconds, 2.1e9 s).
+PLAUSIBLE_DC_TIME = 1.0e10
+
+
+def check_wheels(wheels: ArrayLike) -> NDArray[np.float64]:
+    """Reported wheel speeds [left, right] (m/s) as an array: two finite speeds within
+    +-PLAUSIBLE_WHEEL_SPEED, else ValueError."""
+    arr = np.asarray(wheels, dtype=np.float64)
+    if arr.shape != (2,) or not np.all(np.abs(arr) <= PLAUSIBLE_WHEEL_SPEED):
+        raise ValueError(f"wheel speeds must be 2 finite values within "
+                         f"+-{PLAUSIBLE_WHEEL_SPEED:.3g} m/s, got {arr.tolist()}")  # fmt: skip
+    return arr
+
+
+def _within(values: ArrayLike, bound: float) -> bool:
+    """Every value finite and within +-bound (NaN fails the comparison)."""
+    return bool(np.all(np.abs(np.asarray(values, dtype=np.float64)) <= bound))
 
 
 # --- Khepera III obstacle avoidance --------------------------------------------------------------
@@ -131,10 +161,9 @@ class KheperaAvoidance:
         self._measured: NDArray[np.float64] | None = None
 
     def measured_wheels(self, wheels: ArrayLike) -> None:
-        """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms."""
-        arr = np.asarray(wheels, dtype=np.float64)
-        if arr.shape == (2,) and np.all(np.isfinite(arr)):
-            self._measured = arr
+        """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms
+        (ValueError, and nothing noted, for what :func:`check_wheels` refuses)."""
+        self._measured = check_wheels(wheels)
 
     @property
     def n_sensors(self) -> int:
@@ -185,12 +214,16 @@ class KheperaAvoidance:
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
     def observe(self, observation: KheperaObservation) -> NDArray[np.float64]:
-        """The regions (eq. 6.3) of a reading, after noting the wheel speeds reported with it."""
+        """The regions (eq. 6.3) of a reading, after noting the wheel speeds reported with it.
+        ValueError, and nothing noted, unless the reading has at least n_sensors values, each
+        in [0, 1] (normalised), and the speeds pass :func:`check_wheels`."""
         ir = np.asarray(observation.proximity, dtype=np.float64)
-        if ir.ndim != 1 or ir.size < self.n_sensors or not np.all(np.isfinite(ir)):
-            raise ValueError(f"expected at least {self.n_sensors} finite IR readings")
-        if observation.wheels is not None:
-            self.measured_wheels(observation.wheels)
+        if ir.ndim != 1 or ir.size < self.n_sensors or not np.all((ir >= 0.0) & (ir <= 1.0)):
+            raise ValueError(f"expected at least {self.n_sensors} finite IR readings in [0, 1], "
+                             f"got {np.round(ir, 3).tolist()}")  # fmt: skip
+        wheels = None if observation.wheels is None else check_wheels(observation.wheels)
+        if wheels is not None:
+            self._measured = wheels
         return self.inputs(ir)
 
     def failed(self, regions: NDArray[np.float64]) -> bool:
@@ -237,10 +270,12 @@ class CartPoleBalance:
         self._theta_limit = cartpole_limits.to_radians(cfg.theta_limit_deg)
 
     def observe(self, observation: ArrayLike) -> NDArray[np.float64]:
-        """The plant's state [x (m), x_dot (m/s), theta (rad), theta_dot (rad/s)] as inputs."""
+        """The plant's state [x (m), x_dot (m/s), theta (rad), theta_dot (rad/s)] as inputs
+        (ValueError unless each is within +-PLAUSIBLE_CARTPOLE)."""
         state = np.asarray(observation, dtype=np.float64)
-        if state.shape != (4,) or not np.all(np.isfinite(state)):
-            raise ValueError("a cart-pole state is 4 finite numbers")
+        if state.shape != (4,) or not _within(state, PLAUSIBLE_CARTPOLE):
+            raise ValueError(f"a cart-pole state is 4 finite numbers within "
+                             f"+-{PLAUSIBLE_CARTPOLE:g}, got {state.tolist()}")  # fmt: skip
         return state
 
     def failed(self, state: NDArray[np.float64]) -> bool:
@@ -336,10 +371,17 @@ class DCMotorTracking:
         """[error (deg), error rate (units of rate_unit deg/s)] of one state; accumulates the
         indices over the whole control periods since the last state (by its time)."""
         time, angle, velocity, reference = (float(v) for v in observation)
-        if not all(math.isfinite(v) for v in (time, angle, velocity, reference)):
-            raise ValueError("a DC-motor observation needs a finite time, angle, speed and "
-                             "reference")  # fmt: skip
-        periods = 0 if self._time is None else max(0, round((time - self._time) / self.cfg.period))
+        if not (abs(time) <= PLAUSIBLE_DC_TIME and abs(velocity) <= PLAUSIBLE_DC_SPEED
+                and _within((angle, reference), PLAUSIBLE_DC_ANGLE)):  # fmt: skip
+            raise ValueError(
+                f"a DC-motor state needs a finite time within +-{PLAUSIBLE_DC_TIME:g} s, an angle "
+                f"and a reference within +-{PLAUSIBLE_DC_ANGLE:g} rad and a speed within "
+                f"+-{PLAUSIBLE_DC_SPEED:g} rad/s, got {[time, angle, velocity, reference]}"
+            )
+        gap = 0.0 if self._time is None else (time - self._time) / self.cfg.period
+        if not abs(gap) < 2.0**62:  # periods between two states, as an int64 the kernel takes
+            raise ValueError(f"a DC-motor state {time - self._time:g} s from the last one")
+        periods = max(0, round(gap))
         self._time = time
         x = np.zeros(2)
         self._failed = bool(performance.track(self.memory, reference, angle, velocity,

@@ -212,6 +212,107 @@ def test_khepera_task_through_the_interface() -> None:
         task.observe(KheperaObservation(np.zeros(5)))
 
 
+def _khepera_runner() -> Runner:
+    tf = load_task_file(TASKS / "khepera_avoidance.yaml")  # progress 0.2 x measured speed / max
+    return Runner(make_task(tf), GPFRL(tf.learner))
+
+
+WHEEL_SPEED = 0.0833  # m/s, the shipped task's max_wheel_speed
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        KheperaObservation(np.zeros(11), wheels=[1.7e308, 1.7e308]),  # m/s: finite, absurd
+        KheperaObservation(np.zeros(11), wheels=[1.1, 0.0]),  # over 3 x the top speed (1 m/s)
+        KheperaObservation(np.zeros(11), wheels=[math.nan, 0.0]),
+        KheperaObservation(np.zeros(11), wheels=[0.0]),
+        KheperaObservation(np.full(11, 2.0)),  # normalised readings are in [0, 1]
+        KheperaObservation(np.full(11, -0.1)),
+        KheperaObservation(np.full(11, math.inf)),
+        KheperaObservation(np.zeros(8)),  # the ring has 9 sensors
+        KheperaObservation(np.zeros((11, 2))),
+    ],
+)
+def test_an_implausible_khepera_observation_is_refused_and_changes_nothing(
+    bad: KheperaObservation,
+) -> None:
+    """A refused observation raises ValueError before the task or the learner see it: the
+    next good one is rewarded and learned as if it never came."""
+    runner, twin = _khepera_runner(), _khepera_runner()
+    for r in (runner, twin):
+        r.step(KheperaObservation(np.zeros(11)))
+        r.step(KheperaObservation(np.zeros(11), wheels=[WHEEL_SPEED, WHEEL_SPEED]))
+    with pytest.raises(ValueError, match=r"wheel speeds must be 2 finite|finite IR readings in"):
+        runner.step(bad)
+    after = [r.step(KheperaObservation(np.zeros(11))) for r in (runner, twin)]
+    np.testing.assert_array_equal(after[0].reward, 0.2)  # the last good speed: full ahead
+    np.testing.assert_array_equal(after[0].reward, after[1].reward)
+    np.testing.assert_array_equal(after[0].command, after[1].command)
+    np.testing.assert_array_equal(runner.learner.w, twin.learner.w)
+    assert runner.learner.steps == twin.learner.steps == 2
+
+
+def test_a_zeroed_command_is_what_the_task_notes() -> None:
+    """When the learner's output is not finite the runner sends 0, and the commanded speeds
+    the progress reward falls back on (no speed reported yet) are those zeros, not NaN."""
+    runner = _khepera_runner()
+    runner.step(KheperaObservation(np.zeros(11)))
+    runner.learner.state.w[:] = np.nan
+    step = runner.step(KheperaObservation(np.zeros(11)))
+    assert step.diverged and np.all(step.command == 0.0)
+    runner.learner.state.w[:] = 0.0  # (say) a policy restored: the next reward is finite
+    assert np.all(runner.step(KheperaObservation(np.zeros(11))).reward == 0.0)
+
+
+@pytest.mark.parametrize(
+    "state",
+    [[0.0, 1.7e308, 0.0, 0.0], [0.0, 0.0, 0.0, -1e3], [1e3, 0.0, 0.0, 0.0], [math.nan] * 4,
+     [0.0, 0.0, 0.0]],
+)  # fmt: skip
+def test_an_implausible_cartpole_state_is_refused(state: list[float]) -> None:
+    runner = _cartpole_runner(plant_resets=True)
+    runner.step(np.zeros(4))
+    with pytest.raises(ValueError, match="4 finite numbers within"):
+        runner.step(np.array(state))
+    assert runner.learner.steps == 0 and runner.trial == 0
+    runner.step(np.zeros(4))
+    assert runner.learner.steps == 1
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        DCMotorObservation(1e-4, 1.7e308, 0.0, math.pi / 2),  # angle (rad)
+        DCMotorObservation(1e-4, 0.0, 0.0, 1e4),  # reference (rad)
+        DCMotorObservation(1e-4, 0.0, -1e5, math.pi / 2),  # speed (rad/s)
+        DCMotorObservation(1.7e308, 0.0, 0.0, math.pi / 2),  # time (s)
+        DCMotorObservation(math.nan, 0.0, 0.0, math.pi / 2),
+    ],
+)
+def test_an_implausible_dc_motor_state_is_refused_and_changes_nothing(
+    bad: DCMotorObservation,
+) -> None:
+    """Refused before the indices accumulate: the next state counts its periods from the
+    last good one, as if the bad one never came."""
+    task, twin = DCMotorTracking(DCMotorTaskConfig()), DCMotorTracking(DCMotorTaskConfig())
+    for t in (task, twin):
+        t.observe(_dc(0.0, 0.0, 90.0))
+    with pytest.raises(ValueError, match="a DC-motor state needs a finite time within"):
+        task.observe(bad)
+    for t in (task, twin):
+        x = t.observe(_dc(2e-4, 10.0, 90.0))
+    np.testing.assert_array_equal(task.memory, twin.memory)
+    assert not task.failed(x) and task.iae == pytest.approx(80.0 * 2e-4)
+
+
+def test_a_dc_motor_state_too_far_from_the_last_to_count_its_periods_is_refused() -> None:
+    task = DCMotorTracking(DCMotorTaskConfig(period=1e-300))
+    task.observe(_dc(0.0, 0.0, 90.0))
+    with pytest.raises(ValueError, match="from the last one"):
+        task.observe(_dc(1.0, 0.0, 90.0))  # 1e300 periods: no integer the kernel takes
+
+
 def _cartpole_runner(plant_resets: bool) -> Runner:
     tf = load_task_file(TASKS / "cartpole.yaml")
     return Runner(make_task(tf), GPFRL(tf.learner), plant_resets=plant_resets)

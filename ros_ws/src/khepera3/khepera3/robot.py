@@ -121,6 +121,11 @@ def speed_factor_for_firmware(version: int) -> float:
     return per_mm * 1000.0
 
 
+#: The fastest a wheel can be told to turn (m/s): the open-loop maximum at the older firmware's
+#: factor (about 0.333 m/s; 0.219 m/s from firmware 3.0 on).
+TOP_WHEEL_SPEED: Final = SPEED_MAX_UNITS / speed_factor_for_firmware(2)
+
+
 def units_per_m_s(firmware_version: int | None, override_per_mm_s: float = 0.0) -> float:
     """Firmware speed units per m/s: ``override_per_mm_s`` x 1000 when it is > 0, else the
     factor of the firmware's major version; raises ValueError when neither is known."""
