@@ -17,14 +17,18 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
+import re
 import tempfile
 import zipfile
-from collections.abc import Mapping
+import zlib
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+import numpy.lib.format as npy
 from numpy.typing import ArrayLike, NDArray
 
 from gpfrl_core import actor, critic, exploration, fuzzy, selection
@@ -32,6 +36,11 @@ from gpfrl_core.config import LearnerConfig, load_config
 from gpfrl_core.jit import kernel
 
 POLICY_FORMAT = "gpfrl-policy/1"
+#: The most rule x agent weights a policy file's learner may have (8 MiB a table; the shipped
+#: learners have 16 to 162): a file that declares more is refused before anything is allocated.
+MAX_POLICY_WEIGHTS = 1 << 20
+#: The most characters of a policy file's text members (its configuration, the generator state).
+MAX_POLICY_TEXT = 1 << 20
 
 
 class PolicyFileError(ValueError):
@@ -423,26 +432,58 @@ class GPFRL:
 
     @classmethod
     def load(cls, path: str | Path) -> GPFRL:
-        """A learner exactly as :meth:`save` left it; it continues as the saved one would."""
+        """A learner exactly as :meth:`save` left it; it continues as the saved one would.
+
+        Nothing in the file is trusted: its members must be exactly those :meth:`save` writes,
+        each array's header (dtype, shape) is checked before its data is read (no objects, no
+        pickles, the state's shapes those of the configuration, at most MAX_POLICY_WEIGHTS
+        weights), and every number of the state must be finite. PolicyFileError otherwise.
+        """
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                if "format" not in data or str(data["format"]) != POLICY_FORMAT:
-                    raise PolicyFileError(f"{path}: not a GPFRL policy file ({POLICY_FORMAT})")
-                learner = cls(LearnerConfig.from_dict(json.loads(str(data["config"]))))
-                for name in STATE_FIELDS:
-                    target = getattr(learner.state, name)
-                    saved = data[f"state_{name}"]
-                    if saved.shape != target.shape:
-                        raise PolicyFileError(
-                            f"{path}: {name} has shape {saved.shape}, expected {target.shape}"
-                        )
-                    target[...] = saved
-                learner.rng.bit_generator.state = json.loads(str(data["rng"]))
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-            if isinstance(exc, PolicyFileError):
-                raise
+            with zipfile.ZipFile(path) as zf:
+                learner = cls._read_policy(zf, path)
+        except PolicyFileError:
+            raise
+        except (OSError, ValueError, KeyError, TypeError, EOFError, RuntimeError,
+                NotImplementedError, zipfile.BadZipFile, zlib.error) as exc:  # fmt: skip
             raise PolicyFileError(f"{path}: cannot load policy ({exc})") from exc
+        for name in STATE_FIELDS:
+            values = getattr(learner.state, name)
+            if values.dtype.kind == "f" and not np.all(np.isfinite(values)):
+                raise PolicyFileError(f"{path}: {name} holds values that are not finite (a "
+                                      "learner that diverged)")  # fmt: skip
+        if np.any(learner.state.counters[:2] < 0):
+            raise PolicyFileError(f"{path}: negative step counts {learner.state.counters[:2]}")
+        return learner
+
+    @classmethod
+    def _read_policy(cls, zf: zipfile.ZipFile, path: Path) -> GPFRL:
+        """:meth:`load`'s reading of an open policy file."""
+        names = zf.namelist()
+        if "format.npy" not in names:
+            raise PolicyFileError(f"{path}: not a GPFRL policy file ({POLICY_FORMAT})")
+        expected = {"format.npy", "config.npy", "rng.npy"} | {
+            f"state_{name}.npy" for name in STATE_FIELDS
+        }
+        unexpected = sorted(set(names) - expected)
+        if unexpected or len(names) != len(set(names)):
+            raise PolicyFileError(f"{path}: unexpected member {(unexpected or names)[0]!r}")
+        missing = sorted(expected - set(names))
+        if missing:
+            raise PolicyFileError(f"{path}: no member {missing[0]!r}")
+        if _read_text(zf, "format.npy", path) != POLICY_FORMAT:
+            raise PolicyFileError(f"{path}: not a GPFRL policy file ({POLICY_FORMAT})")
+        config = LearnerConfig.from_dict(json.loads(_read_text(zf, "config.npy", path)))
+        weights = config.n_rules * len(config.agents)
+        if weights > MAX_POLICY_WEIGHTS:
+            raise PolicyFileError(f"{path}: its learner has {weights} weights, more than "
+                                  f"{MAX_POLICY_WEIGHTS}")  # fmt: skip
+        learner = cls(config)
+        for name in STATE_FIELDS:
+            target = getattr(learner.state, name)
+            target[...] = _read_npy(zf, f"state_{name}.npy", path, _expect(target))
+        learner.rng.bit_generator.state = json.loads(_read_text(zf, "rng.npy", path))
         return learner
 
     # --- input checks ------------------------------------------------------------------------
@@ -465,10 +506,98 @@ class GPFRL:
         return self._r
 
 
+def _expect(target: NDArray[Any]) -> Callable[[tuple[int, ...], np.dtype], str | None]:
+    """A header check: the shape of ``target`` and its kind and size of number."""
+
+    def check(shape: tuple[int, ...], dtype: np.dtype) -> str | None:
+        if dtype.kind != target.dtype.kind or dtype.itemsize != target.dtype.itemsize:
+            return f"holds {dtype}, expected {target.dtype}"
+        if shape != target.shape:
+            return f"has shape {shape}, expected {target.shape}"
+        return None
+
+    return check
+
+
+def _text_header(shape: tuple[int, ...], dtype: np.dtype) -> str | None:
+    """A header check: one string of at most MAX_POLICY_TEXT characters."""
+    if dtype.kind != "U" or shape != ():
+        return f"holds {dtype} of shape {shape}, expected one string"
+    if dtype.itemsize // 4 > MAX_POLICY_TEXT:
+        return f"declares {dtype.itemsize // 4} characters, more than {MAX_POLICY_TEXT}"
+    return None
+
+
+def _read_text(zf: zipfile.ZipFile, name: str, path: Path) -> str:
+    return str(_read_npy(zf, name, path, _text_header)[()])
+
+
+def _read_npy(
+    zf: zipfile.ZipFile,
+    name: str,
+    path: Path,
+    check: Callable[[tuple[int, ...], np.dtype], str | None],
+) -> NDArray[Any]:
+    """The array of the ``.npy`` member ``name``: its header (numpy.lib.format, version 1 or
+    2) is read and passed to ``check`` (an error or None) before a byte of the data, so a small
+    file that declares a huge array is refused without inflating it; the data must then be
+    exactly what the header declares (the zip's CRC is checked at its end)."""
+    with zf.open(name) as f:
+        version = npy.read_magic(f)
+        if version == (1, 0):
+            shape, fortran, dtype = npy.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, fortran, dtype = npy.read_array_header_2_0(f)
+        else:
+            raise PolicyFileError(f"{path}: {name}: unsupported .npy version {version}")
+        problem = (
+            "holds objects or records" if dtype.hasobject or dtype.fields else check(shape, dtype)
+        )
+        if problem:
+            raise PolicyFileError(f"{path}: {name} {problem}")
+        size = math.prod(shape) * dtype.itemsize
+        data = f.read(size)
+        if len(data) != size or f.read(1):
+            raise PolicyFileError(f"{path}: {name}: its data is not the {size} bytes declared")
+    return np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+
+
+#: The temporary files :func:`atomic_write_bytes` (``.tmp``) and the learning node's write probe
+#: (``.probe``) make next to a file NAME: ``.NAME.`` + tempfile's 8 random characters + suffix.
+TEMPORARY_SUFFIXES = (".tmp", ".probe")
+
+
+def temporary_files(path: Path) -> list[Path]:
+    """The temporaries of saves to ``path`` that never finished (a save killed half way): the
+    files next to it named as :data:`TEMPORARY_SUFFIXES` says, nothing else."""
+    suffixes = "|".join(re.escape(s) for s in TEMPORARY_SUFFIXES)
+    pattern = re.compile(rf"\.{re.escape(path.name)}\.[a-z0-9_]{{8}}(?:{suffixes})")
+    try:
+        entries = list(path.parent.iterdir())
+    except OSError:
+        return []
+    return sorted(p for p in entries
+                  if pattern.fullmatch(p.name) and p.is_file() and not p.is_symlink())  # fmt: skip
+
+
+def remove_temporary_files(path: Path) -> list[Path]:
+    """Delete :func:`temporary_files` of ``path`` (for a writer starting up: no save of its own
+    is under way); the ones removed."""
+    removed = []
+    for tmp in temporary_files(path):
+        try:
+            tmp.unlink()
+        except OSError:
+            continue
+        removed.append(tmp)
+    return removed
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` via a temporary file in the same folder, fsync, rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIXES[0],
+                               dir=path.parent)  # fmt: skip
     try:
         with os.fdopen(fd, "wb") as f:
             os.fchmod(f.fileno(), 0o644)  # mkstemp's 0600 would hide the policy from others

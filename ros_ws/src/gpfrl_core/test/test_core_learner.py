@@ -4,15 +4,24 @@ shipped configurations, and the uncompiled fallback."""
 from __future__ import annotations
 
 import copy
+import io
 import json
 import math
+import multiprocessing
 import os
+import signal
+import struct
 import subprocess
 import sys
+import time
+import tracemalloc
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.lib.format as npformat
 import pytest
 
 from gpfrl_core import GPFRL, LearnerConfig, PolicyFileError, load_config
@@ -201,6 +210,187 @@ def test_loading_what_is_not_a_policy_fails_clearly(tmp_path: Path) -> None:
     torn.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
     with pytest.raises(PolicyFileError):
         GPFRL.load(torn)
+
+
+def _members(policy: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(policy) as zf:
+        return {name: zf.read(name) for name in zf.namelist()}
+
+
+def _npy(array: np.ndarray, allow_pickle: bool = False) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, array, allow_pickle=allow_pickle)
+    return buf.getvalue()
+
+
+#: A zip member as :func:`_zip` writes it: name, stored bytes, method, CRC-32, size inflated.
+Member = tuple[str, bytes, int, int, int]
+
+
+def _zip(members: list[Member]) -> bytes:
+    """A zip archive written by hand: (name, stored bytes, method, CRC-32, size inflated) per
+    member, so that a member can be deflated data that zipfile would take minutes to make."""
+    out, central = bytearray(), bytearray()
+    for name, data, method, crc, size in members:
+        offset, raw = len(out), name.encode()
+        out += struct.pack("<IHHHHHIIIHH", 0x04034B50, 20, 0, method, 0, 0x21, crc, len(data),
+                           size, len(raw), 0) + raw + data  # fmt: skip
+        central += struct.pack("<IHHHHHHIIIHHHHHII", 0x02014B50, 20, 20, 0, method, 0, 0x21, crc,
+                               len(data), size, len(raw), 0, 0, 0, 0, 0, offset) + raw  # fmt: skip
+    return bytes(out + central + struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, len(members),
+                                             len(members), len(central), len(out), 0))  # fmt: skip
+
+
+def _stored(members: dict[str, bytes]) -> list[Member]:
+    return [(n, d, zipfile.ZIP_STORED, zlib.crc32(d), len(d)) for n, d in members.items()]
+
+
+def _deflated_zeros(name: str, shape: tuple[int, ...], mib: int) -> Member:
+    """A member ``name``: an .npy header declaring float64 ``shape`` and ``mib`` MiB of zeros,
+    deflated to about 1 KiB a MiB (one full-flushed block of zeros, repeated)."""
+    buf = io.BytesIO()
+    npformat.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": shape})
+    header, zeros = buf.getvalue(), bytes(1 << 20)
+    deflate = zlib.compressobj(9, zlib.DEFLATED, -15)
+    data = deflate.compress(header) + deflate.flush(zlib.Z_FULL_FLUSH)
+    block = deflate.compress(zeros) + deflate.flush(zlib.Z_FULL_FLUSH)
+    data += block * mib + deflate.flush()
+    crc = zlib.crc32(header)
+    for _ in range(mib):
+        crc = zlib.crc32(zeros, crc)
+    return name, data, zipfile.ZIP_DEFLATED, crc, len(header) + mib * len(zeros)
+
+
+def test_a_small_policy_file_that_declares_a_huge_array_is_refused_before_it_is_inflated(
+    tmp_path: Path,
+) -> None:
+    """A 1 MiB file whose actor weights inflate to 1 GiB: the header says so, and the file is
+    refused from it, without allocating or inflating the array (well under a second)."""
+    good = tmp_path / "good.npz"
+    GPFRL(small()).save(good)
+    members = _members(good)
+    del members["state_w.npy"]
+    bomb = tmp_path / "bomb.npz"
+    bomb.write_bytes(_zip([*_stored(members), _deflated_zeros("state_w.npy", (1 << 27,), 1024)]))
+    assert bomb.stat().st_size < 2 << 20
+    with zipfile.ZipFile(bomb) as zf:  # a well-formed archive: what it declares is true
+        assert zf.getinfo("state_w.npy").file_size > 1 << 30 and zf.testzip() is None
+
+    tracemalloc.start()
+    started = time.perf_counter()
+    try:
+        with pytest.raises(PolicyFileError, match=r"has shape \(134217728,\)"):
+            GPFRL.load(bomb)
+        elapsed = time.perf_counter() - started
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert elapsed < 0.5 and peak < 20 << 20, (elapsed, peak)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"extra.npy": _npy(np.zeros(3))}, "unexpected member 'extra.npy'"),
+        ({"state_w.npy": _npy(np.array([{"a": 1}], dtype=object), allow_pickle=True)},
+         "state_w.npy holds objects or records"),
+        ({"state_w.npy": _npy(np.zeros((2, 1), dtype=np.float32))},
+         "state_w.npy holds float32, expected float64"),
+        ({"state_v.npy": _npy(np.zeros((2, 1), dtype=[("a", "<f8")]))},
+         "state_v.npy holds objects or records"),
+        ({"config.npy": _npy(np.array("x" * ((1 << 20) + 1)))}, "declares 1048577 characters"),
+        ({"state_counters.npy": _npy(np.array([-5, 0, 0]))}, "negative step counts"),
+        ({"state_M.npy": _npy(np.ones(2))[:-4]}, "state_M.npy: its data is not the 16 bytes"),
+        ({"state_M.npy": _npy(np.ones(3))}, r"state_M.npy has shape \(3,\), expected \(2,\)"),
+    ],
+)  # fmt: skip
+def test_a_policy_file_is_checked_member_by_member(
+    tmp_path: Path, change: dict[str, bytes], message: str
+) -> None:
+    good = tmp_path / "good.npz"
+    GPFRL(small()).save(good)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(_zip(_stored({**_members(good), **change})))
+    with pytest.raises(PolicyFileError, match=message):
+        GPFRL.load(bad)
+
+
+def test_a_policy_file_whose_learner_is_huge_is_refused_before_it_is_built(
+    tmp_path: Path,
+) -> None:
+    """A configuration of 20 inputs with 3 functions each (3.5e9 rules) in a small file."""
+    good = tmp_path / "good.npz"
+    GPFRL(small()).save(good)
+    cfg = LearnerConfig.from_dict(small()).to_dict()
+    cfg["inputs"] = [{**cfg["inputs"][0], "name": f"d{i}", "mfs": cfg["inputs"][0]["mfs"]
+                      + [{"shape": "centre", "centre": 0.3, "sigma": 0.1}]}
+                     for i in range(20)]  # fmt: skip
+    LearnerConfig.from_dict(cfg)  # a valid configuration
+    members = {**_members(good), "config.npy": _npy(np.array(json.dumps(cfg)))}
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(_zip(_stored(members)))
+    started = time.perf_counter()
+    with pytest.raises(PolicyFileError, match="3486784401 weights, more than 1048576"):
+        GPFRL.load(bad)
+    assert time.perf_counter() - started < 0.5
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("w", math.inf), ("v", -math.inf), ("p_old", math.nan)]
+)
+def test_a_policy_that_is_not_finite_is_refused_at_load(
+    tmp_path: Path, name: str, value: float
+) -> None:
+    """Weights or a state that diverged would send zeros, or fail the next step: refused."""
+    learner = GPFRL(load_config(LEARNERS / "khepera_appendix_d.yaml"))
+    learner.reset(np.zeros(4))
+    learner.step(np.zeros(4), r=0.0)
+    getattr(learner.state, name).flat[0] = value
+    path = tmp_path / "diverged.npz"
+    learner.save(path)
+    with pytest.raises(PolicyFileError, match=f"{name} holds values that are not finite"):
+        GPFRL.load(path)
+
+
+def _save_forever(path: Path) -> None:
+    """A child process: learn and save to ``path`` until it is killed."""
+    learner = GPFRL(_noisy_khepera())
+    learner.reset(np.zeros(4))
+    while True:
+        learner.step(np.full(4, 0.2), r=0.0)
+        learner.save(path)
+
+
+def test_a_save_killed_half_way_leaves_the_previous_policy_and_a_temporary_removed_later(
+    tmp_path: Path,
+) -> None:
+    """SIGKILL at random times during back-to-back saves: the policy always loads (the last
+    save that finished), and the temporaries left are exactly what ``remove_temporary_files``
+    removes, nothing else next to it."""
+    from gpfrl_core.learner import remove_temporary_files, temporary_files
+
+    path = tmp_path / "policy.npz"
+    GPFRL(_noisy_khepera()).save(path)
+    others = [tmp_path / ".policy.npz.tmp", tmp_path / ".other.npz.abcd1234.tmp",
+              tmp_path / "policy.npz.abcd1234.tmp", tmp_path / ".policy.npz.abcd1234.tmp.keep"]
+    for other in others:  # fmt: skip
+        other.write_text("not a temporary of a save to policy.npz\n")
+    rng = np.random.default_rng(0)
+    fork = multiprocessing.get_context("fork")
+    left = 0
+    for _ in range(12):
+        child = fork.Process(target=_save_forever, args=(path,))
+        child.start()
+        time.sleep(rng.uniform(0.05, 0.15))
+        os.kill(child.pid, signal.SIGKILL)
+        child.join()
+        assert GPFRL.load(path).steps >= 0  # complete: the previous policy or the new one
+        leftovers = temporary_files(path)
+        left += len(leftovers)
+        assert remove_temporary_files(path) == leftovers  # as the next start does
+        assert temporary_files(path) == []
+    assert sorted(tmp_path.iterdir()) == sorted([path, *others])
+    print(f"{left} of 12 kills left a temporary")
 
 
 def test_inputs_and_rewards_are_checked() -> None:
