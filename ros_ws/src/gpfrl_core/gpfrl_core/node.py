@@ -20,6 +20,12 @@ conversion of messages to observations and of commands to messages):
   state; for the state that fails a trial ``dc_motor/reset`` (std_msgs/Empty) instead: the
   plant restarts the reference segment from rest and the next trial starts with its state.
 
+A message that no plant sends (a value not finite or beyond the task's plausible bounds,
+``gpfrl_core.tasks``: IR readings outside [0, 1], wheel speeds over 1 m/s, ...; arrays too
+short; a stamp rclpy cannot read) is refused: it never reaches the learner, a warning says so
+at most every ``REFUSED_WARN_PERIOD`` seconds with the counts per topic, and the counts are
+printed when the node stops. No message stops the node.
+
 It publishes its learning state under ``gpfrl/``: ``probabilities`` (P_k), ``internal_
 reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UInt64) and, every
 ``table_period`` seconds, ``rule_table`` (rho_jk with its layout). The policy is loaded from
@@ -27,16 +33,18 @@ reinforcement`` (rbar_k), ``reward`` (r_k), ``step`` and ``trial`` (std_msgs/UIn
 seconds and on shutdown (any of gpfrl_ros's stop signals; exit code 1 if that save fails).
 With ``learning`` off the file must hold a trained, finite policy, and it is never written;
 with it on, the file must be writable: both are checked at start (exit 2 naming
-``policy_file``).
+``policy_file``), and the temporary files of saves that were killed half way are removed.
+A policy file is checked before it is used (``GPFRL.load``: its arrays' headers before their
+data, every weight finite); one that fails stops the node with exit 2 naming ``policy_file``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import sys
 import tempfile
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,13 +58,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty, Float64, Float64MultiArray, MultiArrayDimension, UInt64
 
 from gpfrl_core.config import ConfigError
-from gpfrl_core.learner import GPFRL, PolicyFileError
+from gpfrl_core.learner import GPFRL, TEMPORARY_SUFFIXES, PolicyFileError, remove_temporary_files
 from gpfrl_core.runner import Runner
 from gpfrl_core.tasks import (
+    PLAUSIBLE_DC_ANGLE,
     TASKS,
     DCMotorObservation,
     KheperaObservation,
     KheperaTaskConfig,
+    check_wheels,
     load_task_file,
     make_task,
     task_file_path,
@@ -71,6 +81,8 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # initial state, without which a lockstep plant (one step per command) never starts.
 PLANT_STATE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+#: Seconds between two warnings about refused messages (each one is counted).
+REFUSED_WARN_PERIOD = 5.0
 
 
 def default_policy_file(task: str) -> Path:
@@ -94,14 +106,32 @@ def float_array(values: Any, labels: tuple[str, ...] = ()) -> Float64MultiArray:
 
 class Adapter:
     """A task's topics: converts its messages to observations (handed to ``deliver``) and
-    commands to messages. Nothing else: what an observation means is the task's."""
+    commands to messages. Nothing else: what an observation means is the task's.
+
+    Its subscriptions (:meth:`subscribe`) hand a message that raises ValueError or an
+    arithmetic error, in the adapter or in the learning step it makes (the task refuses it),
+    to ``refuse(topic, reason)`` instead of letting it stop the node."""
 
     #: After a failure the plant starts the next trial itself (see gpfrl_core.runner).
     plant_resets = False
 
-    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
+    def __init__(self, node: Node, deliver: Callable[[Any], None],
+                 refuse: Callable[[str, str], None]) -> None:  # fmt: skip
         self.node = node
         self.deliver = deliver
+        self.refuse = refuse
+
+    def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
+                  qos: QoSProfile) -> None:  # fmt: skip
+        """A subscription to ``topic`` whose bad messages are refused, never raised."""
+
+        def guarded(msg: Any) -> None:
+            try:
+                callback(msg)
+            except (ValueError, ArithmeticError) as exc:
+                self.refuse(topic, str(exc))
+
+        self.node.create_subscription(msg_type, topic, guarded, qos)
 
     def send(self, command: np.ndarray) -> None:
         raise NotImplementedError
@@ -118,14 +148,15 @@ WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
 def wheel_speeds(msg: JointState, radius: float = WHEEL_RADIUS) -> np.ndarray | None:
     """[left, right] m/s from the wheels' angular speeds (rad/s) times ``radius``; None when
-    a wheel is missing."""
+    the message has no wheel joints (another publisher's joints); ValueError when it names them
+    without their speeds or with speeds :func:`gpfrl_core.tasks.check_wheels` refuses."""
     names = list(msg.name)
     if not all(j in names for j in WHEEL_JOINTS):
         return None
     index = [names.index(j) for j in WHEEL_JOINTS]
     if max(index) >= len(msg.velocity):
-        return None
-    return np.asarray([msg.velocity[i] for i in index], dtype=np.float64) * radius
+        raise ValueError(f"{len(msg.velocity)} velocities for {len(names)} joints")
+    return check_wheels(np.asarray([msg.velocity[i] for i in index], dtype=np.float64) * radius)
 
 
 class KheperaAdapter(Adapter):
@@ -137,23 +168,25 @@ class KheperaAdapter(Adapter):
     speeds stamped before it are an earlier cycle's, and the reading goes without (the task
     keeps the last speeds it had). Each command carries the stamp of the reading it answers."""
 
-    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
-        super().__init__(node, deliver)
+    def __init__(self, node: Node, deliver: Callable[[Any], None],
+                 refuse: Callable[[str, str], None]) -> None:  # fmt: skip
+        super().__init__(node, deliver, refuse)
         self.pub = node.create_publisher(WheelCommand, "wheel_cmd", RELIABLE)
         self.wheels: np.ndarray | None = None
         self.wheels_stamp = -1  # ns
         self.answering: Any = None  # the stamp of the reading being answered
         # joint_states first: the executor serves ready subscriptions in the order they were
         # created, and the driver publishes a cycle's speeds before its reading.
-        node.create_subscription(JointState, "joint_states", self.on_wheels,
-                                 qos_profile_sensor_data)  # fmt: skip
-        node.create_subscription(IrReadings, "ir/proximity", self.on_ir,
-                                 qos_profile_sensor_data)  # fmt: skip
+        self.subscribe(JointState, "joint_states", self.on_wheels, qos_profile_sensor_data)
+        self.subscribe(IrReadings, "ir/proximity", self.on_ir, qos_profile_sensor_data)
 
     def on_wheels(self, msg: JointState) -> None:
+        """Keep the wheel speeds for the reading of their cycle; a refused message (ValueError)
+        leaves the last good ones, which an earlier cycle's stamp keeps from later readings."""
         wheels = wheel_speeds(msg)
         if wheels is not None:
-            self.wheels, self.wheels_stamp = wheels, Time.from_msg(msg.header.stamp).nanoseconds
+            stamp = Time.from_msg(msg.header.stamp).nanoseconds
+            self.wheels, self.wheels_stamp = wheels, stamp
 
     def on_ir(self, msg: IrReadings) -> None:
         same_cycle = self.wheels_stamp >= Time.from_msg(msg.header.stamp).nanoseconds
@@ -174,19 +207,16 @@ class CartPoleAdapter(Adapter):
 
     plant_resets = True
 
-    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
-        super().__init__(node, deliver)
+    def __init__(self, node: Node, deliver: Callable[[Any], None],
+                 refuse: Callable[[str, str], None]) -> None:  # fmt: skip
+        super().__init__(node, deliver, refuse)
         self.pub = node.create_publisher(Float64, "cartpole/force", RELIABLE)
-        node.create_subscription(JointState, "cartpole/state", self.on_state, PLANT_STATE)
+        self.subscribe(JointState, "cartpole/state", self.on_state, PLANT_STATE)
 
     def on_state(self, msg: JointState) -> None:
         state = joint_values(msg, ("cart", "pole"))
         if state is None:
-            self.node.get_logger().warn(
-                "ignored cartpole/state without finite cart and pole joints",
-                throttle_duration_sec=5.0,
-            )
-            return
+            raise ValueError("no finite position and velocity of the cart and pole joints")
         self.deliver(state)
 
     def send(self, command: np.ndarray) -> None:
@@ -203,20 +233,19 @@ class DCMotorAdapter(Adapter):
 
     plant_resets = True
 
-    def __init__(self, node: Node, deliver: Callable[[Any], None]) -> None:
-        super().__init__(node, deliver)
+    def __init__(self, node: Node, deliver: Callable[[Any], None],
+                 refuse: Callable[[str, str], None]) -> None:  # fmt: skip
+        super().__init__(node, deliver, refuse)
         self.pub = node.create_publisher(Float64, "dc_motor/voltage", RELIABLE)
         self.reset_pub = node.create_publisher(Empty, "dc_motor/reset", RELIABLE)
         self.reference: float | None = None
         self.pending: JointState | None = None
-        node.create_subscription(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
-        node.create_subscription(JointState, "dc_motor/state", self.on_state, PLANT_STATE)
+        self.subscribe(Float64, "dc_motor/reference", self.on_reference, PLANT_STATE)
+        self.subscribe(JointState, "dc_motor/state", self.on_state, PLANT_STATE)
 
     def on_reference(self, msg: Float64) -> None:
-        if not math.isfinite(msg.data):
-            self.node.get_logger().warn("ignored a non-finite dc_motor/reference",
-                                        throttle_duration_sec=5.0)  # fmt: skip
-            return
+        if not abs(msg.data) <= PLAUSIBLE_DC_ANGLE:
+            raise ValueError(f"a reference within +-{PLAUSIBLE_DC_ANGLE:g} rad, got {msg.data}")
         self.reference = msg.data
         if self.pending is not None:  # the (initial) state arrived first: observe it now
             state, self.pending = self.pending, None
@@ -225,9 +254,7 @@ class DCMotorAdapter(Adapter):
     def on_state(self, msg: JointState) -> None:
         i = list(msg.name).index("shaft") if "shaft" in msg.name else len(msg.position)
         if i >= len(msg.position) or i >= len(msg.velocity):
-            self.node.get_logger().warn("ignored dc_motor/state without the shaft's angle and "
-                                        "speed", throttle_duration_sec=5.0)  # fmt: skip
-            return
+            raise ValueError("no angle and speed of the shaft joint")
         if self.reference is None:
             self.pending = msg
             return
@@ -302,7 +329,9 @@ class GpfrlNode(Node):
         self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
         self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
-        self.adapter = ADAPTERS[s.task](self, self.on_observation)
+        #: Messages refused per topic (see the module's docstring).
+        self.refused: Counter[str] = Counter()
+        self.adapter = ADAPTERS[s.task](self, self.on_observation, self.refuse)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
         if self.save_period > 0.0 and self.learning:
@@ -327,6 +356,8 @@ class GpfrlNode(Node):
                 "give the file of a learned policy (one that learning:=true saved)"
             )
         if self.learning:
+            for tmp in remove_temporary_files(path):
+                self.get_logger().info(f"removed {tmp.name}, left by a save that never finished")
             self._check_writable()
         if not path.exists():
             return GPFRL(cfg)
@@ -339,9 +370,6 @@ class GpfrlNode(Node):
                 f"parameter 'policy_file': {path} has {learner.n_inputs} inputs and "
                 f"{learner.n_agents} agents; the task needs {len(cfg.inputs)} and {len(cfg.agents)}"
             )
-        if not (np.all(np.isfinite(learner.w)) and np.all(np.isfinite(learner.v))):
-            raise ParameterError(f"parameter 'policy_file': {path} holds weights that are not "
-                                 "finite (a learner that diverged)")  # fmt: skip
         if not self.learning and learner.steps == 0:
             raise ParameterError(
                 f"parameter 'policy_file': {path} is untrained (0 learning steps) and learning "
@@ -362,7 +390,7 @@ class GpfrlNode(Node):
         try:
             folder.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile(dir=folder, prefix=f".{self.policy_file.name}.",
-                                             suffix=".probe"):  # fmt: skip
+                                             suffix=TEMPORARY_SUFFIXES[1]):  # fmt: skip
                 pass
         except OSError as exc:
             raise ParameterError(
@@ -372,12 +400,10 @@ class GpfrlNode(Node):
 
     # --- learning --------------------------------------------------------------------------------
     def on_observation(self, observation: Any) -> None:
-        """One learning step (gpfrl_core.runner): publish the learning state, then the command."""
-        try:
-            step = self.runner.step(observation)
-        except ValueError as exc:
-            self.get_logger().warn(f"ignored an observation: {exc}", throttle_duration_sec=5.0)
-            return
+        """One learning step (gpfrl_core.runner): publish the learning state, then the command.
+        An observation the task refuses raises ValueError before anything changed (the
+        adapter's subscription refuses its message)."""
+        step = self.runner.step(observation)
         self.pub_p.publish(float_array(self.learner.P, ("agent",)))
         self.pub_rbar.publish(float_array(self.learner.rbar, ("agent",)))
         self.pub_r.publish(float_array(np.broadcast_to(step.reward, self.learner.P.shape),
@@ -395,6 +421,18 @@ class GpfrlNode(Node):
         elif step.new_trial:
             self.adapter.end_trial()
 
+    def refuse(self, topic: str, reason: str) -> None:
+        """Count a refused message on ``topic``; warn at most every REFUSED_WARN_PERIOD s."""
+        self.refused[topic] += 1
+        self.get_logger().warn(
+            f"refused a message on {topic}: {reason} (refused so far: {self.refused_counts()})",
+            throttle_duration_sec=REFUSED_WARN_PERIOD,
+        )
+
+    def refused_counts(self) -> str:
+        """``topic N, ...`` of the refused messages."""
+        return ", ".join(f"{topic} {n}" for topic, n in sorted(self.refused.items()))
+
     # --- output ----------------------------------------------------------------------------------
     def publish_table(self) -> None:
         self.pub_table.publish(float_array(self.learner.rule_probabilities(), ("rule", "agent")))
@@ -409,8 +447,11 @@ class GpfrlNode(Node):
         return True
 
     def close(self) -> int:
-        """On shutdown: save the policy (learning only: a frozen one is never written); 1 (the
-        exit code) when it cannot be saved."""
+        """On shutdown: say how many messages were refused, save the policy (learning only: a
+        frozen one is never written); 1 (the exit code) when it cannot be saved."""
+        if self.refused:
+            print(f"gpfrl_node: refused {sum(self.refused.values())} messages "
+                  f"({self.refused_counts()})", file=sys.stderr, flush=True)  # fmt: skip
         if not self.learning:
             return 0
         if not self.save():

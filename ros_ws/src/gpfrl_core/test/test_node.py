@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from khepera3.robot import WHEEL_RADIUS
 from tests.rosfixtures import INSTALL, wait_for, wait_for_publisher, wait_for_subscriber
 
 NODE = INSTALL / "gpfrl_core" / "lib" / "gpfrl_core" / "gpfrl_node"
@@ -136,6 +137,73 @@ def test_khepera_readings_are_paired_with_their_cycle_s_speeds_and_answered_by_s
     node.stop()
 
 
+def test_bad_wheel_speeds_and_readings_are_refused_counted_and_never_learned_from(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    """Absurd or broken messages (1.7e308 rad/s, NaN, too few values, a negative stamp, IR
+    readings outside [0, 1]) never reach the learner: no command answers a refused reading,
+    the reward keeps the last good speeds, the node keeps running, warns at most every 5 s
+    and counts them when it stops."""
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, UInt64
+
+    from khepera_msgs.msg import IrReadings
+
+    ns = f"/t{uuid.uuid4().hex[:8]}"
+    node = _start(ros_process, ns, tmp_path / "policy.npz", "save_period:=0.0")
+    node.wait_for_output("task khepera_avoidance")
+    io, pub, commands, _ = _khepera_io(node_factory, ns)
+    rewards: list = []
+    steps: list = []
+    io.create_subscription(Float64MultiArray, "gpfrl/reward", rewards.append, 10)
+    io.create_subscription(UInt64, "gpfrl/step", steps.append, 10)
+    wheels = io.create_publisher(JointState, "joint_states", qos_profile_sensor_data)
+    wait_for_subscriber(io, f"{ns}/joint_states")
+    omega = 0.0833 / WHEEL_RADIUS  # rad/s of the task's full speed ahead
+    joints = ["left_wheel_joint", "right_wheel_joint"]
+
+    def at(msg: Any, seconds: float) -> Any:
+        msg.header.stamp.sec, msg.header.stamp.nanosec = math.floor(seconds), 0
+        return msg
+
+    def answered(reading_at: float) -> float:
+        """An empty reading stamped ``reading_at``: the mean reward of the step it makes."""
+        n = len(commands)
+        pub.publish(at(IrReadings(proximity=[0.0] * 11), reading_at))
+        wait_for(lambda: len(commands) > n and len(rewards) > n, timeout=10, what="the answer")
+        return float(np.mean(rewards[-1].data))
+
+    started = time.monotonic()
+    answered(1.0)  # the first reading resets the learner
+    wheels.publish(at(JointState(name=joints, velocity=[omega, omega]), 2.0))
+    time.sleep(0.2)
+    assert answered(2.0) == pytest.approx(0.2)  # 0.2 x full speed ahead
+    bad_wheels = [
+        at(JointState(name=joints, velocity=[1.7e308, 1.7e308]), 3.0),
+        at(JointState(name=joints, velocity=[math.nan, omega]), 3.0),
+        at(JointState(name=joints, velocity=[omega]), 3.0),
+        at(JointState(name=joints, velocity=[omega, omega]), -5.0),  # rclpy: not a time
+    ]
+    bad_readings = [[2.0] * 11, [math.nan] * 11, [-0.5] * 11, [0.0] * 5]
+    for msg in bad_wheels:
+        wheels.publish(msg)
+        time.sleep(0.1)
+    for reading in bad_readings:
+        pub.publish(at(IrReadings(proximity=reading), 3.0))
+        time.sleep(0.1)
+    # the reading of that cycle: answered, with the last good speeds (none of its own)
+    assert answered(3.0) == pytest.approx(0.2)
+    assert len(commands) == 3 and steps[-1].data == 2  # no command, no step for the refused
+    elapsed = time.monotonic() - started
+    assert node.stop() == 0
+    out = node.output()
+    assert "Traceback" not in out, out
+    assert "gpfrl_node: refused 8 messages (ir/proximity 4, joint_states 4)" in out, out
+    warnings = out.count("refused a message on")
+    assert 1 <= warnings <= 1 + elapsed / 5.0, out  # one per 5 s at most
+
+
 def test_a_saved_policy_is_loaded_and_a_frozen_one_does_not_change(
     node_factory: Any, ros_process: Any, tmp_path: Path
 ) -> None:
@@ -172,15 +240,16 @@ def _plant_qos() -> Any:
 
 def _plant_io(
     node_factory: Any, ros_process: Any, tmp_path: Path, plant: str, command: str
-) -> tuple[str, Any, Any, list, list]:
+) -> tuple[str, Any, Any, list, list, Any]:
     """The node on ``task:=plant`` in a fresh namespace, and a node there that plays the
     plant: its ``plant/state`` publisher, and what it heard on ``plant/command`` and
-    ``gpfrl/trial``. Returns (namespace, io node, state publisher, commands, trials)."""
+    ``gpfrl/trial``. Returns (namespace, io node, state publisher, commands, trials, the
+    node's process)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, UInt64
 
     ns = f"/t{uuid.uuid4().hex[:8]}"
-    _start(ros_process, ns, tmp_path / f"{plant}.npz", f"task:={plant}")
+    node = _start(ros_process, ns, tmp_path / f"{plant}.npz", f"task:={plant}")
     io = node_factory(f"{plant}_io", namespace=ns)
     commands: list = []
     trials: list = []
@@ -189,7 +258,33 @@ def _plant_io(
     state_pub = io.create_publisher(JointState, f"{plant}/state", _plant_qos())
     wait_for_subscriber(io, f"{ns}/{plant}/state")
     wait_for_publisher(io, f"{ns}/{plant}/{command}")
-    return ns, io, state_pub, commands, trials
+    return ns, io, state_pub, commands, trials, node
+
+
+def test_a_cartpole_state_no_plant_reports_is_refused_and_the_node_goes_on(
+    node_factory: Any, ros_process: Any, tmp_path: Path
+) -> None:
+    from sensor_msgs.msg import JointState
+
+    _, _, pub, forces, _, node = _plant_io(node_factory, ros_process, tmp_path, "cartpole",
+                                           "force")  # fmt: skip
+    upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
+    wait_for(lambda: pub.publish(upright) or forces, timeout=10, what="a force")
+    time.sleep(0.5)  # the answers to every upright state published while waiting
+    n = len(forces)
+    for bad in (
+        JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[1.7e308, 0.0]),
+        JointState(name=["cart", "pole"], position=[math.nan, 0.05], velocity=[0.0, 0.0]),
+        JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0]),
+    ):
+        pub.publish(bad)
+    pub.publish(upright)
+    wait_for(lambda: len(forces) > n, timeout=10, what="the force for the good state")
+    time.sleep(0.3)
+    assert len(forces) == n + 1  # the good state only
+    assert node.stop() == 0  # still running: no message stops it
+    assert "gpfrl_node: refused 3 messages (cartpole/state 3)" in node.output()
+    assert "Traceback" not in node.output()
 
 
 def test_cartpole_task_ends_a_trial_on_failure(
@@ -197,7 +292,8 @@ def test_cartpole_task_ends_a_trial_on_failure(
 ) -> None:
     from sensor_msgs.msg import JointState
 
-    _, _, pub, forces, trials = _plant_io(node_factory, ros_process, tmp_path, "cartpole", "force")
+    _, _, pub, forces, trials, _ = _plant_io(node_factory, ros_process, tmp_path, "cartpole",
+                                             "force")  # fmt: skip
     upright = JointState(name=["cart", "pole"], position=[0.0, 0.05], velocity=[0.0, 0.0])
     wait_for(lambda: pub.publish(upright) or forces, timeout=10, what="a force")
     fallen = JointState(name=["cart", "pole"], position=[0.0, 0.3], velocity=[0.0, 1.0])
@@ -215,7 +311,7 @@ def test_dc_motor_task_answers_each_state_and_asks_for_a_reset_after_a_failure(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Empty, Float64, UInt64
 
-    ns, io, state_pub, volts, trials = _plant_io(
+    ns, io, state_pub, volts, trials, _ = _plant_io(
         node_factory, ros_process, tmp_path, "dc_motor", "voltage"
     )
     steps: list = []
@@ -313,6 +409,65 @@ def test_a_policy_that_cannot_be_saved_is_refused_at_start_or_fails_the_exit_cod
     assert node.stop(check=False) == 1
     assert "cannot save the policy" in node.output()
     assert "saved the policy" not in node.output()
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("w", math.inf), ("v", math.nan), ("p_old", math.nan)]
+)
+def test_a_policy_that_is_not_finite_is_refused_at_start_when_learning_too(
+    tmp_path: Path, name: str, value: float
+) -> None:
+    """Weights or state that diverged would make every command 0 (or fail the next step):
+    refused at start, exit 2 naming policy_file, with learning on as with it off."""
+    from gpfrl_core import GPFRL
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    learner = GPFRL(load_task_file(task_file_path("khepera_avoidance")).learner)
+    learner.reset(np.zeros(4))
+    learner.step(np.zeros(4), 0.0)
+    getattr(learner.state, name).flat[0] = value
+    policy = tmp_path / "diverged.npz"
+    learner.save(policy)
+    before = policy.read_bytes()
+    run = subprocess.run([str(NODE), "--ros-args", "-p", f"policy_file:={policy}"],
+                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert run.returncode == 2, run.stderr
+    lines = [line for line in run.stderr.splitlines() if line.startswith("gpfrl_node: ")]
+    assert len(lines) == 1 and lines[0].startswith("gpfrl_node: parameter 'policy_file': ")
+    assert f"{name} holds values that are not finite" in lines[0], run.stderr
+    assert policy.read_bytes() == before  # left as it was, for a look at what diverged
+
+
+def test_the_temporaries_of_saves_killed_half_way_are_removed_at_start(
+    ros_process: Any, tmp_path: Path
+) -> None:
+    """Only the files the policy's own saves and write probe make (``.NAME.`` + 8 random
+    characters + ``.tmp`` or ``.probe``), nothing else in the folder; the policy is loaded."""
+    from gpfrl_core import GPFRL
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    policy = tmp_path / "policy.npz"
+    learner = GPFRL(load_task_file(task_file_path("khepera_avoidance")).learner)
+    learner.reset(np.zeros(4))
+    learner.step(np.zeros(4), 0.0)
+    learner.save(policy)
+    orphans = [tmp_path / ".policy.npz.k2_9xq0a.tmp", tmp_path / ".policy.npz.abcd1234.probe"]
+    others = [tmp_path / name for name in (
+        ".policy.npz.tmp", ".policy.npz.abcd123.tmp", ".policy.npz.ABCD1234.tmp",
+        ".policy.npz.abcd1234.tmp.keep", "policy.npz.abcd1234.tmp", ".other.npz.abcd1234.tmp",
+        "notes.txt",
+    )]  # fmt: skip
+    for path in orphans + others:
+        path.write_bytes(b"PK\x03\x04 half a policy")
+    folder = tmp_path / ".policy.npz.abcdefgh.tmp"  # a folder, not a save's file
+    folder.mkdir()
+    node = _start(ros_process, f"/t{uuid.uuid4().hex[:8]}", policy, "save_period:=0.0")
+    node.wait_for_output(f"loaded policy {policy} (1 steps)")
+    assert not any(path.exists() for path in orphans)
+    assert all(path.exists() for path in others) and folder.is_dir()
+    for path in orphans:
+        assert f"removed {path.name}" in node.output()
+    assert node.stop() == 0
 
 
 def _frozen_run(policy: Path) -> subprocess.CompletedProcess[str]:
