@@ -66,6 +66,26 @@ def wait_for(
         time.sleep(interval)
 
 
+def reliable_qos(depth: int = 1000) -> Any:
+    """A reliable keep-last QoS profile of ``depth`` (what the tests publish commands with)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def ros_args(**values: Any) -> list[str]:
+    """``--ros-args -p key:=value ...`` for a node's command line (lists as ``[a, b]``,
+    booleans as ``true``/``false``)."""
+    args = ["--ros-args"]
+    for key, value in values.items():
+        if isinstance(value, list):
+            value = "[" + ", ".join(value) + "]"
+        elif isinstance(value, bool):
+            value = str(value).lower()
+        args += ["-p", f"{key}:={value}"]
+    return args
+
+
 def wait_for_publisher(node: Any, topic: str, timeout: float = DISCOVERY_TIMEOUT, count: int = 1):
     """Wait until ``node`` sees at least ``count`` publishers on ``topic``."""
     return wait_for(

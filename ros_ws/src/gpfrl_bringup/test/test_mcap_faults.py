@@ -20,7 +20,7 @@ from typing import Any
 import pytest
 import yaml
 
-from tests.rosfixtures import INSTALL, wait_for, wait_for_subscriber
+from tests.rosfixtures import INSTALL, reliable_qos, ros_args, wait_for, wait_for_subscriber
 
 BIN = INSTALL / "gpfrl_bringup" / "lib" / "gpfrl_bringup"
 STRING = "std_msgs/msg/String"
@@ -30,23 +30,6 @@ MAGIC = b"\x89MCAP0\r\n"  # the first (and last) 8 bytes of every MCAP file
 
 def _name() -> str:
     return f"/fault_test_{uuid.uuid4().hex[:8]}"
-
-
-def _reliable(depth: int = 1000) -> Any:
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def _params(**values: Any) -> list[str]:
-    args = ["--ros-args"]
-    for key, value in values.items():
-        if isinstance(value, list):
-            value = "[" + ", ".join(value) + "]"
-        elif isinstance(value, bool):
-            value = str(value).lower()
-        args += ["-p", f"{key}:={value}"]
-    return args
 
 
 def _write(
@@ -95,13 +78,13 @@ def _sink(node_factory, topic: str) -> list[str]:
 
     received: list[str] = []
     node = node_factory(f"fault_sink_{uuid.uuid4().hex[:6]}")
-    node.create_subscription(String, topic, lambda m: received.append(m.data), _reliable())
+    node.create_subscription(String, topic, lambda m: received.append(m.data), reliable_qos())
     return received
 
 
 def _play(ros_process, timeout: float = 20.0, **params: Any):
     """Run mcap_play to its end; returns the finished process."""
-    player = ros_process(BIN / "mcap_play", *_params(**params), name="play")
+    player = ros_process(BIN / "mcap_play", *ros_args(**params), name="play")
     wait_for(lambda: not player.running(), timeout=timeout, what="the player to finish")
     player.stopped = True
     return player
@@ -245,7 +228,7 @@ def test_selected_topics_are_the_recorded_names_and_remaps_rename_the_output(
     original = _sink(node_factory, topic)
     player = ros_process(
         BIN / "mcap_play",
-        *_params(input=path, topics=[topic], wait_for_subscribers=1),
+        *ros_args(input=path, topics=[topic], wait_for_subscribers=1),
         "-r",
         f"{topic}:={topic}_replay",
         name="play",
@@ -276,12 +259,12 @@ def test_recover_a_sigkilled_recording_and_describe_it(node_factory, ros_process
     folder = tmp_path / "rec"
     recorder = ros_process(
         BIN / "mcap_record",
-        *_params(output=folder, topics=list(topics), chunk_size=1024, flush_period=0.1),
+        *ros_args(output=folder, topics=list(topics), chunk_size=1024, flush_period=0.1),
         name="record",
     )
     recorder.wait_for_output("recording ")
     node = node_factory("fault_kill_source")
-    publishers = {t: node.create_publisher(k, t, _reliable()) for t, k in topics.items()}
+    publishers = {t: node.create_publisher(k, t, reliable_qos()) for t, k in topics.items()}
     for topic in topics:
         wait_for_subscriber(node, topic)
     for i in range(150):
@@ -397,12 +380,12 @@ def test_info_on_a_rolled_recording_prints_figures_and_the_recorder_s_drop_count
     topic = _name()
     recorder = ros_process(
         BIN / "mcap_record",
-        *_params(output=tmp_path, topics=[topic], chunk_size=512, max_file_bytes=4096),
+        *ros_args(output=tmp_path, topics=[topic], chunk_size=512, max_file_bytes=4096),
         name="record",
     )
     recorder.wait_for_output("recording ")
     node = node_factory("fault_info_source")
-    publisher = node.create_publisher(String, topic, _reliable())
+    publisher = node.create_publisher(String, topic, reliable_qos())
     wait_for_subscriber(node, topic)
     for i in range(400):
         publisher.publish(String(data=f"message {i} " + "x" * 40))

@@ -15,19 +15,13 @@ from typing import Any
 
 import pytest
 
-from tests.rosfixtures import INSTALL, wait_for, wait_for_subscriber
+from tests.rosfixtures import INSTALL, reliable_qos, wait_for, wait_for_subscriber
 
 RECORD = INSTALL / "gpfrl_bringup" / "lib" / "gpfrl_bringup" / "mcap_record"
 
 
 def _topic() -> str:
     return f"/rec_fault_{uuid.uuid4().hex[:8]}"
-
-
-def _reliable(depth: int = 1000) -> Any:
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def _summary(path: Path) -> Any:
@@ -76,7 +70,7 @@ def test_a_full_disk_finishes_the_file_and_exits_1(ros_process, node_factory, tm
     from std_msgs.msg import String
 
     node = node_factory("rec_fill")
-    publisher = node.create_publisher(String, topic, _reliable())
+    publisher = node.create_publisher(String, topic, reliable_qos())
     wait_for_subscriber(node, topic)
     sent = [f"{i:06d} " + "x" * 1000 for i in range(6000)]  # 6 MB: twice the disk
     for i, text in enumerate(sent):
@@ -114,7 +108,7 @@ def test_a_closed_terminal_finishes_the_file(ros_process, node_factory, tmp_path
     from std_msgs.msg import String
 
     node = node_factory("rec_hup")
-    publisher = node.create_publisher(String, topic, _reliable())
+    publisher = node.create_publisher(String, topic, reliable_qos())
     wait_for_subscriber(node, topic)
     for i in range(40):
         publisher.publish(String(data=f"m{i}"))
@@ -141,7 +135,7 @@ def test_a_kill_in_the_first_second_keeps_what_came(ros_process, node_factory, t
     from std_msgs.msg import String
 
     node = node_factory("rec_early")
-    publisher = node.create_publisher(String, topic, _reliable())
+    publisher = node.create_publisher(String, topic, reliable_qos())
     wait_for_subscriber(node, topic)
     recorder.wait_for_output(f"subscribed to {topic}")
     first = time.monotonic()
@@ -191,7 +185,7 @@ def test_drops_with_several_publishers_are_said_to_be_a_lower_bound(
                            "-p", f"topics:=[{topic}]", name="record")  # fmt: skip
     recorder.wait_for_output("recording ")
     node = node_factory("rec_two")
-    publishers = [node.create_publisher(String, topic, _reliable()) for _ in range(2)]
+    publishers = [node.create_publisher(String, topic, reliable_qos()) for _ in range(2)]
     wait_for_subscriber(node, topic)
     time.sleep(0.5)  # the recorder's discovery sees both
     for i in range(20):

@@ -15,30 +15,13 @@ from typing import Any
 import pytest
 import yaml
 
-from tests.rosfixtures import INSTALL, wait_for, wait_for_subscriber
+from tests.rosfixtures import INSTALL, reliable_qos, ros_args, wait_for, wait_for_subscriber
 
 BIN = INSTALL / "gpfrl_bringup" / "lib" / "gpfrl_bringup"
 
 
 def _name() -> str:
     return f"/rec_test_{uuid.uuid4().hex[:8]}"
-
-
-def _reliable(depth: int = 1000) -> Any:
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def _params(**values: Any) -> list[str]:
-    args = ["--ros-args"]
-    for key, value in values.items():
-        if isinstance(value, list):
-            value = "[" + ", ".join(value) + "]"
-        elif isinstance(value, bool):
-            value = str(value).lower()
-        args += ["-p", f"{key}:={value}"]
-    return args
 
 
 def _files(folder: Path) -> list[Path]:
@@ -64,7 +47,7 @@ def _decode(folder: Path) -> dict[str, list[Any]]:
 
 def _recorder(ros_process, folder: Path, **params: Any):
     """A recorder process, started; it subscribes once the publishers exist."""
-    process = ros_process(BIN / "mcap_record", *_params(output=folder, **params), name="record")
+    process = ros_process(BIN / "mcap_record", *ros_args(output=folder, **params), name="record")
     process.wait_for_output("recording ")
     return process
 
@@ -104,7 +87,7 @@ def _publish(node, base: str, count: int, kinds=("String", "Range", "Floats")) -
 
     types = {"String": String, "Range": Range, "Floats": Float32MultiArray}
     publishers = {
-        f"{base}/{k}": node.create_publisher(types[k], f"{base}/{k}", _reliable()) for k in kinds
+        f"{base}/{k}": node.create_publisher(types[k], f"{base}/{k}", reliable_qos()) for k in kinds
     }
     for topic in publishers:
         wait_for_subscriber(node, topic)
@@ -125,7 +108,7 @@ def test_recording_opens_with_the_mcap_reader_and_every_message_decodes(
     from mcap.reader import make_reader
 
     base = _name()
-    recorder = ros_process(BIN / "mcap_record", *_params(output=tmp_path), name="record")
+    recorder = ros_process(BIN / "mcap_record", *ros_args(output=tmp_path), name="record")
     recorder.wait_for_output("recording every topic")
     node = node_factory("rec_source")  # publishers that appear after the recorder started
     sent = _publish(node, base, 40)
@@ -284,7 +267,7 @@ def test_replay_reaches_a_subscriber_with_the_same_messages_in_order_and_timing(
     topic = f"{base}/String"
     recorder = _recorder(ros_process, tmp_path, topics=[topic])
     source = node_factory("rec_play_source")
-    publisher = source.create_publisher(String, topic, _reliable())
+    publisher = source.create_publisher(String, topic, reliable_qos())
     wait_for_subscriber(source, topic)
     gaps = [0.01, 0.03, 0.06] * 6  # an uneven stream, 0.6 s long
     sent = []
@@ -301,12 +284,12 @@ def test_replay_reaches_a_subscriber_with_the_same_messages_in_order_and_timing(
     received: list[tuple[float, str]] = []
     sink = node_factory("rec_play_sink")
     sink.create_subscription(
-        String, topic, lambda m: received.append((time.monotonic(), m.data)), _reliable()
+        String, topic, lambda m: received.append((time.monotonic(), m.data)), reliable_qos()
     )
     rate = 2  # -p rate:=2, an integer for the float parameter, as a user types it
     player = ros_process(
         BIN / "mcap_play",
-        *_params(input=tmp_path, rate=rate, wait_for_subscribers=1),
+        *ros_args(input=tmp_path, rate=rate, wait_for_subscribers=1),
         name="play",
     )
     wait_for(lambda: not player.running(), timeout=20, what="the player to finish")
@@ -355,12 +338,12 @@ def test_drops_are_counted_and_reported(node_factory, ros_process, tmp_path):
 
 def test_bad_parameters_are_named_and_exit_2(ros_process, tmp_path):
     cases = [
-        ("mcap_record", _params(output=tmp_path, chunk_size=0), "parameter 'chunk_size'"),
-        ("mcap_record", _params(output=tmp_path, compression="gzip"), "parameter 'compression'"),
-        ("mcap_record", _params(output=tmp_path, max_file_bytes="big"), "'max_file_bytes'"),
-        ("mcap_play", _params(), "parameter 'input': is required"),
-        ("mcap_play", _params(input=tmp_path / "none"), "parameter 'input': no such file"),
-        ("mcap_play", _params(input=tmp_path, rate=0.0), "parameter 'rate': must be > 0"),
+        ("mcap_record", ros_args(output=tmp_path, chunk_size=0), "parameter 'chunk_size'"),
+        ("mcap_record", ros_args(output=tmp_path, compression="gzip"), "parameter 'compression'"),
+        ("mcap_record", ros_args(output=tmp_path, max_file_bytes="big"), "'max_file_bytes'"),
+        ("mcap_play", ros_args(), "parameter 'input': is required"),
+        ("mcap_play", ros_args(input=tmp_path / "none"), "parameter 'input': no such file"),
+        ("mcap_play", ros_args(input=tmp_path, rate=0.0), "parameter 'rate': must be > 0"),
     ]
     for executable, args, message in cases:
         process = ros_process(BIN / executable, *args, name=executable)
