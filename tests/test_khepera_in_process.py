@@ -145,3 +145,32 @@ def test_the_loop_runs_the_demo_graphs_settings(ros_workspace: Path) -> None:
                  "speeds_every"):  # fmt: skip
         assert getattr(loop, name) == driver[name], name
     assert (node["task"], node["task_file"], node["learning"]) == ("khepera_avoidance", "", True)
+
+
+def test_the_loop_takes_a_start_pose_a_contact_model_and_a_frozen_policy(
+    ros_workspace: Path,
+) -> None:
+    """What the benchmark's held-out runs add: another start pose than the world's, another
+    contact model, and a learned policy run frozen (it acts, it does not learn)."""
+    from gpfrl_bringup.in_process import KheperaInProcess
+    from gpfrl_sim.khepera.robot_sim import KheperaSimParams
+
+    start = (0.2, -0.1, 1.0)
+    loop = KheperaInProcess("arena", seed=3, start=start)
+    assert loop.start_pose == pytest.approx(start)
+    loop.run(200)
+    assert loop.learner.steps == 199  # learning: the first reading resets, then a step each
+    with pytest.raises(ValueError, match="overlaps an obstacle"):
+        KheperaInProcess("arena", seed=3, start=(0.6, 0.0, 0.0))
+    stop_dead = KheperaInProcess("arena", seed=3, sim_params=KheperaSimParams(contact_friction=-1))
+    assert stop_dead.sim.params.contact_friction == -1
+    learned = loop.learner
+    w, v, steps = learned.w.copy(), learned.v.copy(), learned.steps
+    frozen = KheperaInProcess("arena", seed=4, start=start, learner=learned, learning=False)
+    cycles = frozen.run(200)
+    assert math.dist(cycles[0].pose[:2], cycles[-1].pose[:2]) > 0.05  # it drives
+    assert learned.steps == steps
+    np.testing.assert_array_equal(learned.w, w)
+    np.testing.assert_array_equal(learned.v, v)
+    with pytest.raises(ValueError, match="learning off needs a learner"):
+        KheperaInProcess("arena", seed=4, learning=False)

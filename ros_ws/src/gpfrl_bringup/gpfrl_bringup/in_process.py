@@ -19,7 +19,11 @@ the graph has a serial line and DDS:
   rad/s times the wheel radius), as the node's adapter pairs them by stamp, and each command
   answering its reading's stamp, as the adapter's ``wheel_cmd`` does.
 
-The seeds are the demo's: ``seed`` is the simulator's (sensor noise) and the learner's.
+The seeds are the demo's: ``seed`` is the simulator's (sensor noise) and the learner's. Beyond
+the demo (all optional, the demo's run without them): ``start`` puts the robot at another pose
+than the world's, ``sim_params`` changes the simulator's model (``contact_friction``, say), and
+``learner`` with ``learning`` False runs a learned policy frozen, as the node does with
+``learning:=false`` and a ``policy_file`` (``make demo ARGS='--policy FILE --frozen'``).
 """
 
 from __future__ import annotations
@@ -158,13 +162,22 @@ class KheperaInProcess:
 
     def __init__(self, world: str | World = "arena", seed: int = 0,
                  task_file: TaskFile | None = None,
-                 settings: GraphSettings | None = None) -> None:  # fmt: skip
+                 settings: GraphSettings | None = None,
+                 start: tuple[float, float, float] | None = None,
+                 sim_params: KheperaSimParams | None = None,
+                 learner: GPFRL | None = None, learning: bool = True) -> None:  # fmt: skip
         if seed < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         s = self.settings = settings or GraphSettings()
         # khepera_sim: the robot and its end of the link
         w = load_world(world) if isinstance(world, str) else world
-        self.sim = KheperaSim(w, KheperaSimParams(firmware_version=s.firmware_version), seed=seed)
+        model = sim_params or KheperaSimParams(firmware_version=s.firmware_version)
+        if model.firmware_version != s.firmware_version:
+            raise ValueError(f"sim_params.firmware_version {model.firmware_version} is not the "
+                             f"settings' {s.firmware_version}")  # fmt: skip
+        self.sim = KheperaSim(w, model, seed=seed)
+        if start is not None:
+            self.sim.reset(start)  # (raises ValueError when the body overlaps an obstacle)
         self.server = ProtocolServer(self.sim, s.firmware_version, s.firmware_revision,
                                      self._on_request)  # fmt: skip
         # khepera_driver: its cycle, on a clock of simulated time (the watchdog never fires
@@ -173,11 +186,14 @@ class KheperaInProcess:
         clock = lambda: self.sim.time  # noqa: E731
         self.driver = DriverCycle(ServerLink(self.server, clock), s, self.published, clock)
         # gpfrl_node: the task file (the shipped one by default), the learner with the seed
+        # (or the one given, as the node loads its policy_file)
         tf = task_file or load_task_file(task_file_path("khepera_avoidance"))
         if tf.task != "khepera_avoidance":
             raise ValueError(f"the task file is for task {tf.task!r}, not khepera_avoidance")
-        self.learner = GPFRL(tf.learner.replace(seed=seed))
-        self.runner = Runner(make_task(tf), self.learner)
+        if not learning and learner is None:
+            raise ValueError("learning off needs a learner (a learned policy to exploit)")
+        self.learner = learner if learner is not None else GPFRL(tf.learner.replace(seed=seed))
+        self.runner = Runner(make_task(tf), self.learner, learning)
         self.start_pose = (float(self.sim.pose[0]), float(self.sim.pose[1]),
                            float(self.sim.pose[2]))  # fmt: skip
         self.driver.step()  # connect: B
