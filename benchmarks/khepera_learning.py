@@ -24,6 +24,33 @@ per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spi
 
 Run: ``python -m benchmarks.khepera_learning [--seeds 10] [--minutes 5] [--seed S]
 [--variants default stall]``.
+
+**Held-out evaluation (issue 14).** ``--split tune|eval --characters open cluttered ...`` runs
+generated worlds (:mod:`gpfrl_sim.khepera.worldgen`) instead of the shipped ones: run ``k`` of
+a character is world ``generate(character, S + k)``, learner and simulator seed ``S + k`` and a
+random start pose (``random_start`` with the generator ``default_rng([START_STREAM, S + k])``),
+``S`` the split's first seed unless ``--seed`` says otherwise. The splits (:data:`SPLITS`)
+are kept apart:
+
+* ``tune``: world seeds 0-99 and learner seeds 0-99 (:data:`TUNE_SEEDS`): tune on these;
+* ``eval``: world seeds 1000-1999 and learner seeds 1000-1999 (:data:`EVAL_SEEDS`): report
+  these. ``--split eval`` refuses seeds outside that range (tuning seeds above all) and the
+  shipped worlds (the default was tuned in them); ``--split tune`` refuses evaluation seeds.
+
+Each run is scored by :mod:`benchmarks.khepera_scoring` (failure modes per minute: parked,
+pinned, circling, rocking, scraping, late collisions; the goal: roams, collisions fall 3x from
+minute 1 to 5, none after minute 1), and reported per character and variant: the goal's pass
+fraction and count, collisions per minute, the last collision, the failure modes per minute
+with example seeds; ``paths.png`` draws example paths (a passing and a failing run per
+character and variant, coloured by time, collisions marked). ``--friction F`` sets the
+simulator's ``contact_friction`` (< 0: the stop-dead contact). ``--transfer`` also freezes
+each learned policy (the learner's ``learning`` off, as ``make demo ARGS='--policy FILE
+--frozen'``) and runs it, for the same minutes, in the same-index world of every other
+character (that world's seed and start pose); the policies are kept under ``OUT/policies``.
+
+    python -m benchmarks.khepera_learning --split eval --seeds 10 --variants default printed \
+        --characters open cluttered narrow dead_ends concave --workers 2 \
+        --out runs/bench/khepera_learning/eval
 """
 
 from __future__ import annotations
@@ -33,13 +60,19 @@ import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmarks import common
+from benchmarks import khepera_scoring as scoring
 from gpfrl_bringup.in_process import GraphSettings, KheperaInProcess
+from gpfrl_core.learner import GPFRL
 from gpfrl_core.tasks import TaskFile, load_task_file, shipped_task_file
+from gpfrl_sim.khepera import worldgen
+from gpfrl_sim.khepera.robot_sim import KheperaSimParams
+from gpfrl_sim.khepera.world import World, load_world
 
 PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning step, command)
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
@@ -52,6 +85,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "explore": ("khepera_avoidance", {}, {
         "exploration": {"width": "predicted_failure", "sigma0": 0.2, "baseline": 0.05}}),
 }  # fmt: skip
+#: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
+TUNE_SEEDS = range(0, 100)
+EVAL_SEEDS = range(1000, 2000)
+SPLITS = {"tune": TUNE_SEEDS, "eval": EVAL_SEEDS}
+START_STREAM = 14  # the start poses' generator: default_rng([START_STREAM, seed])
 
 
 def variant_task_file(name: str) -> TaskFile:
@@ -62,10 +100,37 @@ def variant_task_file(name: str) -> TaskFile:
                                settings=dataclasses.replace(tf.settings, **settings))  # fmt: skip
 
 
-def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
-    """One run; the metrics of the module docstring. Cycle ``i``'s ``N`` moves the robot for
-    one period (with the answer to reading ``i - 1``; at rest in the first), then reads."""
-    loop = KheperaInProcess(world, seed, variant_task_file(variant))
+def resolve_world(spec: str) -> World:
+    """A shipped world by name (``arena``) or a generated one, ``character:seed``."""
+    if ":" in spec:
+        character, seed = spec.split(":", 1)
+        return worldgen.generate(character, int(seed))
+    return load_world(spec)
+
+
+def start_pose(world: World, seed: int) -> tuple[float, float, float]:
+    """Run ``seed``'s random start pose in ``world``."""
+    return worldgen.random_start(world, np.random.default_rng([START_STREAM, seed]))
+
+
+def run(variant: str, world: str, seed: int, minutes: float, random_start: bool = False,
+        friction: float | None = None, policy: str | None = None,
+        save_policy: str | None = None) -> dict[str, Any]:  # fmt: skip
+    """One run; the metrics of the module docstring and its score
+    (:func:`benchmarks.khepera_scoring.score`). Cycle ``i``'s ``N`` moves the robot for
+    one period (with the answer to reading ``i - 1``; at rest in the first), then reads.
+    ``world``: :func:`resolve_world`'s spec; ``random_start``: :func:`start_pose`;
+    ``friction``: the simulator's ``contact_friction``; ``policy``: a saved policy run
+    frozen; ``save_policy``: where to save the learned one at the end."""
+    w = resolve_world(world)
+    start = start_pose(w, seed) if random_start else None
+    model = None
+    if friction is not None:
+        model = KheperaSimParams(firmware_version=GraphSettings().firmware_version,
+                                 contact_friction=friction)  # fmt: skip
+    learner = GPFRL.load(policy) if policy else None
+    loop = KheperaInProcess(w, seed, variant_task_file(variant), start=start, sim_params=model,
+                            learner=learner, learning=policy is None)  # fmt: skip
     steps = round(minutes * 60.0 / PERIOD)
     per_min = round(60.0 / PERIOD)
     collisions: list[int] = []
@@ -74,11 +139,16 @@ def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
     seen = 0
     distance = forward = minute_dist = 0.0
     prev = loop.start_pose
+    poses = np.zeros((steps, 3))
+    contact = np.zeros(steps, dtype=bool)
+    counts = np.zeros(steps, dtype=np.int64)
     for i in range(steps):
         cycle = loop.cycle()
+        touched = loop.sim.in_contact or cycle.collisions != seen
         if cycle.collisions != seen:
             seen = cycle.collisions
             last_collision_step = i
+        poses[i], contact[i], counts[i] = cycle.pose, touched, cycle.collisions
         dx, dy = cycle.pose[0] - prev[0], cycle.pose[1] - prev[1]
         step = math.hypot(dx, dy)
         distance += step
@@ -89,37 +159,248 @@ def run(variant: str, world: str, seed: int, minutes: float) -> dict[str, Any]:
             collisions.append(seen - sum(collisions))
             dist_min.append(round(minute_dist, 3))
             minute_dist = 0.0
+    if save_policy:
+        loop.learner.save(save_policy)
+    scored = scoring.score(scoring.Trace.of(PERIOD, poses, contact, counts, loop.start_pose))
+    every = round(0.5 / PERIOD)  # the path every 0.5 s, for the plots
+    path = np.vstack([loop.start_pose[:2], poses[every - 1 :: every, :2]])
     return {
         "variant": variant, "world": world, "seed": seed, "collisions_per_minute": collisions,
         "last_collision_step": last_collision_step,
         "last_collision_s": (last_collision_step + 1) * PERIOD if last_collision_step >= 0 else 0.0,
         "distance_m": round(distance, 3), "forward_m": round(forward, 3),
         "distance_per_minute": dist_min,
+        "start": [round(v, 4) for v in loop.start_pose], "random_start": random_start,
+        "friction": loop.sim.params.contact_friction, "frozen": policy is not None,
+        "policy": policy, "score": scored.to_dict(),
+        "path": np.round(path, 3).tolist(), "path_period_s": every * PERIOD,
     }  # fmt: skip
+
+
+def draw_world(ax: Any, world: World) -> None:
+    """The world's walls and obstacles on ``ax`` (metres, equal aspect)."""
+    plt = common.pyplot()
+    for x1, y1, x2, y2 in world.segments:
+        ax.plot([x1, x2], [y1, y2], color="k", lw=1.0)
+    for cx, cy, r in world.circles:
+        ax.add_patch(plt.Circle((cx, cy), r, color="k"))
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def draw_path(ax: Any, r: dict[str, Any]) -> Any:
+    """Run ``r``'s path coloured by time, its start (a circle the body's size and a tick for
+    the heading) and its collisions (red crosses); returns the path's line collection."""
+    from matplotlib.collections import LineCollection
+
+    plt = common.pyplot()
+    xy = np.asarray(r["path"])
+    t = np.arange(len(xy)) * r["path_period_s"] / 60.0
+    segments = np.stack([xy[:-1], xy[1:]], axis=1)
+    lines = LineCollection(segments, cmap="viridis", linewidths=1.0)
+    lines.set_array(t[1:])
+    lines.set_clim(0.0, max(t[-1], 1e-9))
+    ax.add_collection(lines)
+    x, y, yaw = r["start"]
+    ax.add_patch(plt.Circle((x, y), 0.0674, fill=False, color="tab:blue", lw=1.0))
+    ax.plot([x, x + 0.1 * math.cos(yaw)], [y, y + 0.1 * math.sin(yaw)], color="tab:blue")
+    pts = np.asarray(r["score"]["collision_points"]).reshape(-1, 2)
+    ax.plot(pts[:, 0], pts[:, 1], "x", color="tab:red", ms=5, mew=1.5)
+    return lines
+
+
+def _failed_how(r: dict[str, Any]) -> str:
+    sc = r["score"]
+    bits = [f"{m} {n}" for m, n in sc["modes"].items() if n]
+    if not sc["fell_3x"]:
+        bits.append("no 3x fall")
+    return ", ".join(bits) or "-"
+
+
+def report_split(args: Any, runs: list[dict[str, Any]], keys: list[tuple[str, str]],
+                 label: str) -> dict[str, Any]:  # fmt: skip
+    """Per (variant, character) figures of :func:`benchmarks.khepera_scoring.summarise`,
+    printed one line each."""
+    summary: dict[str, Any] = {}
+    for v, c in keys:
+        rs = [r for r in runs if r["variant"] == v and r["world"].split(":")[0] == c]
+        s = scoring.summarise([{**r["score"], "seed": r["seed"]} for r in rs])
+        s["distance_m_mean"] = round(float(np.mean([r["distance_m"] for r in rs])), 2)
+        summary[f"{v}/{c}"] = s
+        modes = ", ".join(f"{m} {d['per_minute']:.2f}/min in {d['runs']} ({d['example_seeds']})"
+                          for m, d in s["modes"].items() if d["runs"])  # fmt: skip
+        print(f"  {label}{v:8s} {c:10s} goal {s['passed']}/{s['runs']} (roams {s['roams']}, "
+              f"3x {s['fell_3x']}, none late {s['no_late_collision']}), collisions/min "
+              f"{s['collisions_per_minute_mean']}, last {s['last_collision_s_mean']:.0f} s "
+              f"(max {s['last_collision_s_max']:.0f}), {s['distance_m_mean']:.1f} m; "
+              f"{modes or 'no failure modes'}")  # fmt: skip
+    return summary
+
+
+def plot_paths(path: Any, runs: list[dict[str, Any]], variants: list[str],
+               characters: list[str]) -> None:  # fmt: skip
+    """A passing and a failing run (when there are) per character and variant."""
+    plt = common.pyplot()
+    cols = 2 * len(variants)
+    fig, axes = plt.subplots(len(characters), cols, figsize=(3.1 * cols, 3.0 * len(characters)),
+                             squeeze=False, layout="constrained")  # fmt: skip
+    lines = None
+    for row, c in enumerate(characters):
+        for j, v in enumerate(variants):
+            rs = [r for r in runs if r["variant"] == v and r["world"].split(":")[0] == c]
+            picks = [next((r for r in rs if r["score"]["passed"]), None),
+                     next((r for r in rs if not r["score"]["passed"]), None)]  # fmt: skip
+            for k, r in enumerate(picks):
+                ax = axes[row, 2 * j + k]
+                if r is None:
+                    ax.set_axis_off()
+                    ax.set_title(f"{v}, {c}: no {'passing' if k == 0 else 'failing'} run",
+                                 fontsize=7)  # fmt: skip
+                    continue
+                draw_world(ax, resolve_world(r["world"]))
+                lines = draw_path(ax, r)
+                verdict = "passes" if r["score"]["passed"] else f"fails: {_failed_how(r)}"
+                ax.set_title(f"{v}, {r['world']}, seed {r['seed']}\n{verdict}", fontsize=7)
+    if lines is not None:
+        fig.colorbar(lines, ax=axes[:, -1].tolist(), shrink=0.5, label="simulated minute")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = common.parser("khepera_learning", __doc__.splitlines()[0], default_seed=400)
+    parser.set_defaults(seed=None)
     parser.add_argument("--seeds", type=int, default=10, help="runs per variant and world (10)")
     parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
-    parser.add_argument("--worlds", nargs="+", default=["arena", "corridor"])
+    parser.add_argument("--worlds", nargs="+", default=None,
+                        help="shipped worlds (arena corridor; not with --split eval)")
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    parser.add_argument("--split", choices=list(SPLITS), default=None,
+                        help="generated worlds and seeds of the tuning or the evaluation split")
+    parser.add_argument("--characters", nargs="+", default=list(worldgen.CHARACTERS),
+                        choices=list(worldgen.CHARACTERS), help="world characters (--split)")
+    parser.add_argument("--random-start", action="store_true",
+                        help="random start poses in the shipped worlds (always with --split)")
+    parser.add_argument("--friction", type=float, default=None,
+                        help="the simulator's contact_friction (< 0: stop dead; default 0.3)")
+    parser.add_argument("--transfer", action="store_true",
+                        help="also run each learned policy frozen in the other characters")
+    parser.add_argument("--transfer-variants", nargs="+", default=None, choices=list(VARIANTS),
+                        help="variants whose policies --transfer runs frozen (all of --variants)")
+    parser.add_argument("--transfer-runs", type=int, default=None,
+                        help="learned policies per variant and character to transfer (all)")
+    parser.add_argument("--workers", type=int, default=min(4, os.cpu_count() or 1),
+                        help="worker processes")  # fmt: skip
     args = parser.parse_args(argv)
-    if args.seeds < 1 or args.minutes < 1:
-        parser.error("--seeds and --minutes must be at least 1")
+    if args.seeds < 1 or args.minutes < 1 or args.workers < 1:
+        parser.error("--seeds, --minutes and --workers must be at least 1")
+    if args.split is None:
+        if args.transfer:
+            parser.error("--transfer needs --split (it runs across the generated characters)")
+        args.seed = 400 if args.seed is None else args.seed
+        args.worlds = args.worlds or ["arena", "corridor"]
+        return main_shipped(args)
+    allowed = SPLITS[args.split]
+    args.seed = allowed.start if args.seed is None else args.seed
+    seeds = range(args.seed, args.seed + args.seeds)
+    if not (seeds.start in allowed and seeds[-1] in allowed):
+        other = "tuning" if args.split == "eval" else "evaluation"
+        parser.error(f"--split {args.split}: seeds {seeds.start}-{seeds[-1]} are not all in the "
+                     f"{args.split} split's {allowed.start}-{allowed.stop - 1} (no {other} "
+                     "seeds in its figures)")  # fmt: skip
+    if args.worlds and args.split == "eval":
+        parser.error("--split eval: the shipped worlds were used while tuning; only generated "
+                     "worlds (--characters) are evaluated")  # fmt: skip
+    return main_split(args, seeds)
+
+
+def _pool_runs(jobs: list[dict[str, Any]], workers: int, label: str) -> list[dict[str, Any]]:
+    """``run(**job)`` for every job, in the job's order, on ``workers`` processes."""
+    progress = common.Progress(label, len(jobs))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run, **job) for job in jobs]
+        out = []
+        for f in futures:
+            out.append(f.result())
+            progress.update(len(out))
+    return out
+
+
+def main_split(args: Any, seeds: range) -> int:
+    """The held-out (or tuning) evaluation over generated worlds (module docstring)."""
+    params = {"split": args.split, "variants": args.variants, "characters": args.characters,
+              "worlds": args.worlds or [], "seeds": list(seeds), "minutes": args.minutes,
+              "random_start": True, "contact_friction": args.friction, "transfer": args.transfer,
+              "transfer_variants": args.transfer_variants, "transfer_runs": args.transfer_runs,
+              "control_period_s": PERIOD, "out": args.out, "tune_seeds": [0, 99],
+              "eval_seeds": [1000, 1999], "start_stream": START_STREAM}  # fmt: skip
+    common.announce("khepera_learning", params)
+    t0 = time.perf_counter()
+    policies = args.out / "policies"
+    transferred = [v for v in args.variants if v in (args.transfer_variants or args.variants)]
+    if args.transfer:
+        policies.mkdir(parents=True, exist_ok=True)
+    groups = [(c, [f"{c}:{k}" for k in seeds]) for c in args.characters]
+    groups += [(w, [w] * len(seeds)) for w in args.worlds or []]
+    jobs = []
+    for v in args.variants:
+        for _, worlds in groups:
+            for w, k in zip(worlds, seeds, strict=True):
+                keep = args.transfer and v in transferred
+                save = str(policies / f"{v}_{w.replace(':', '_')}.npz") if keep else None
+                jobs.append({"variant": v, "world": w, "seed": k, "minutes": args.minutes,
+                             "random_start": True, "friction": args.friction,
+                             "save_policy": save})  # fmt: skip
+    runs = _pool_runs(jobs, args.workers, "runs")
+    keys = [(v, c) for v in args.variants for c, _ in groups]
+    summary = report_split(args, runs, keys, "")
+    results: dict[str, Any] = {"benchmark": "khepera_learning", "parameters": params,
+                               "summary": summary}  # fmt: skip
+    names = [c for c, _ in groups]
+    if args.transfer:
+        n = min(args.transfer_runs or len(seeds), len(seeds))
+        frozen = [{"variant": v, "world": f"{target}:{k}", "seed": k, "minutes": args.minutes,
+                   "random_start": True, "friction": args.friction,
+                   "policy": str(policies / f"{v}_{c}_{k}.npz")}
+                  for v in transferred for c in args.characters for k in list(seeds)[:n]
+                  for target in args.characters if target != c]  # fmt: skip
+        transfer_runs = _pool_runs(frozen, args.workers, "frozen runs")
+        transfer: dict[str, Any] = {}
+        for v in transferred:
+            for c in args.characters:
+                src = [r for r in transfer_runs
+                       if r["variant"] == v and Path(r["policy"]).stem == f"{v}_{c}_{r['seed']}"]
+                s = scoring.summarise([{**r["score"], "seed": r["seed"]} for r in src])
+                s["by_target"] = {t: scoring.summarise(
+                    [{**r["score"], "seed": r["seed"]} for r in src
+                     if r["world"].split(":")[0] == t])["passed"] for t in args.characters
+                    if t != c}  # fmt: skip
+                transfer[f"{v}/{c}"] = s
+                print(f"  frozen {v:8s} learned in {c:10s} -> others: goal {s['passed']}/"
+                      f"{s['runs']} (by target {s['by_target']} of {n} each)")  # fmt: skip
+        results["transfer"] = {"policies_per_source": n, "summary": transfer,
+                               "runs": transfer_runs}  # fmt: skip
+    results["runs"] = runs
+    results["wall_s"] = time.perf_counter() - t0
+    path = common.write_results(args.out, results)
+    plot_paths(args.out / "paths.png", runs, args.variants, names)
+    print(f"khepera_learning: wrote {path} and paths.png")
+    return 0
+
+
+def main_shipped(args: Any) -> int:
+    """The shipped worlds with the issue-11 figures (module docstring), and the goal's score."""
     params = {"variants": args.variants, "worlds": args.worlds, "seeds": args.seeds,
               "first_seed": args.seed, "minutes": args.minutes, "control_period_s": PERIOD,
+              "random_start": args.random_start, "contact_friction": args.friction,
               "out": args.out}  # fmt: skip
     common.announce("khepera_learning", params)
-    jobs = [(v, w, args.seed + k, args.minutes) for v in args.variants for w in args.worlds
-            for k in range(args.seeds)]  # fmt: skip
-    progress = common.Progress("runs", len(jobs))
+    jobs = [{"variant": v, "world": w, "seed": args.seed + k, "minutes": args.minutes,
+             "random_start": args.random_start, "friction": args.friction}
+            for v in args.variants for w in args.worlds for k in range(args.seeds)]  # fmt: skip
     t0 = time.perf_counter()
-    runs: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
-        for r in pool.map(run, *zip(*jobs, strict=True)):
-            runs.append(r)
-            progress.update(len(runs))
+    runs = _pool_runs(jobs, args.workers, "runs")
     summary: dict[str, Any] = {}
     for t in args.variants:
         for w in args.worlds:
@@ -152,8 +433,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{s['distance_m_mean']:.1f} m ({s['forward_m_mean']:.1f} forward), stalled "
                   f"minutes {s['stalled_minutes']} in {s['runs_with_a_stalled_minute']}/{len(rs)} "
                   "runs")  # fmt: skip
+    goal = report_split(args, runs, [(v, w) for v in args.variants for w in args.worlds], "goal: ")
     results = {"benchmark": "khepera_learning", "parameters": params, "dissertation": DISSERTATION,
-               "summary": summary, "runs": runs, "wall_s": time.perf_counter() - t0}  # fmt: skip
+               "summary": summary, "goal": goal, "runs": runs,
+               "wall_s": time.perf_counter() - t0}  # fmt: skip
     path = common.write_results(args.out, results)
     plt = common.pyplot()
     fig, axes = plt.subplots(

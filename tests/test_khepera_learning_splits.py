@@ -1,0 +1,34 @@
+"""The Khepera benchmark keeps its tuning and evaluation splits apart: it refuses to report
+evaluation figures with tuning seeds or the shipped (tuned-on) worlds, and tuning figures with
+evaluation seeds."""
+
+from __future__ import annotations
+
+import pytest
+
+from benchmarks import khepera_learning as bench
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--split", "eval", "--seed", "0"], "seeds 0-9 are not all in the eval split's 1000-1999"),
+        (["--split", "eval", "--seed", "1995"], "seeds 1995-2004 are not all in the eval"),
+        (["--split", "tune", "--seed", "95"], "seeds 95-104 are not all in the tune split's 0-99"),
+        (["--split", "tune", "--seed", "1000"], "no evaluation seeds in its figures"),
+        (["--split", "eval", "--worlds", "arena"], "the shipped worlds were used while tuning"),
+        (["--transfer"], "--transfer needs --split"),
+    ],
+)  # fmt: skip
+def test_the_splits_are_kept_apart(argv: list[str], message: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        bench.main(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_split_constants_do_not_overlap() -> None:
+    assert not set(bench.TUNE_SEEDS) & set(bench.EVAL_SEEDS)
+    assert bench.SPLITS == {"tune": bench.TUNE_SEEDS, "eval": bench.EVAL_SEEDS}
+    # the docstring states them
+    assert "0-99" in bench.__doc__ and "1000-1999" in bench.__doc__
