@@ -17,7 +17,9 @@ this order of precedence (the first that applies):
 * ``roaming``: none of those.
 
 **Minutes.** A minute takes the failure mode that fills at least half of it (2 of its 4
-windows; on a tie the one first in the list above), else it is ``roaming``. Besides, a minute
+windows; on a tie the one first in the list above); else the rules above applied to the whole
+minute as one window (slow loops and creeping that stay within a small region for a minute,
+though no 15 s of it makes a full turn); else it is ``roaming``. Besides, a minute
 is ``scraping`` when the robot is in contact while moving (over :data:`SCRAPE_SPEED`, 1 cm/s)
 for at least :data:`SCRAPE_S` (5 s) of it, and has a ``late collision`` when a collision
 (a contact begun) falls in it after the first minute.
@@ -215,6 +217,9 @@ def score(trace: Trace) -> RunScore:
         need = math.ceil(len(windows) / 2)
         top = max(counts.values())
         mode = next((f for f in FAILURES if counts[f] >= need and counts[f] == top), "roaming")
+        if mode == "roaming":  # the whole minute as one window
+            mode = window_mode(window_stats(x[a:b + 1], y[a:b + 1], yaw[a:b + 1],
+                                            trace.contact[a:b]))  # fmt: skip
         c = int(count[b] - count[a])
         collisions.append(c)
         scrape_s = float(np.sum(trace.contact[a:b] & moving[a:b])) * trace.period

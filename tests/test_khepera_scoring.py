@@ -83,6 +83,17 @@ def test_small_loops_are_circling() -> None:
     assert s.modes()["circling"] == 5
 
 
+def test_slow_loops_that_stay_put_are_circling() -> None:
+    """Loops of 0.12 m radius at 3 cm/s: under a full turn in any 15 s, yet the robot never
+    leaves a 25 cm patch in a minute."""
+    w = 0.03 / 0.12
+    x, y = 0.12 * np.cos(w * T), 0.12 * np.sin(w * T)
+    yaw = np.remainder(w * T + math.pi / 2 + math.pi, 2 * math.pi) - math.pi
+    s = scoring.score(trace(x, y, yaw))
+    assert all(m.windows == ["roaming"] * 4 for m in s.minutes)
+    assert [m.mode for m in s.minutes] == ["circling"] * 5 and not s.passed
+
+
 def test_pushing_against_an_obstacle_is_pinned() -> None:
     """Pinned from 20 s on: one collision in the first minute, so collisions 'fall 3x', yet
     the run fails: the robot does not roam."""
