@@ -20,7 +20,8 @@ path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
 
 Reported per run: collisions per minute, the step and time of the last collision (learned when
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
-per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spinning in place).
+per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spinning in place),
+and issue 14's goal and failure modes (below) per variant and world.
 
 Run: ``python -m benchmarks.khepera_learning [--seeds 10] [--minutes 5] [--seed S]
 [--variants default stall]``.
