@@ -100,6 +100,15 @@ def _tool(name: str, *args: str | Path) -> subprocess.CompletedProcess:
 # --- mcap_play -----------------------------------------------------------------------------
 
 
+def _chunk_indexes(path: Path) -> list[Any]:
+    """The finished file's chunk indexes, in file order."""
+    from mcap.reader import make_reader
+
+    with path.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    return sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+
+
 def test_a_file_that_is_only_the_magic_is_refused_with_exit_2(ros_process, tmp_path):
     for size in (6, 8):
         path = tmp_path / f"magic_{size}.mcap"
@@ -135,15 +144,12 @@ def test_in_a_folder_a_file_that_is_not_mcap_is_skipped_and_the_rest_plays(
 def test_a_corrupt_chunk_is_reported_and_skipped_and_never_replayed(
     node_factory, ros_process, tmp_path
 ):
-    from mcap.reader import make_reader
 
     topic = _name()
     path = tmp_path / "rec.mcap"
     sent = _strings(topic, 300)
     _write(path, {topic: STRING}, sent)
-    with path.open("rb") as stream:
-        chunks = sorted(make_reader(stream).get_summary().chunk_indexes,
-                        key=lambda c: c.chunk_start_offset)  # fmt: skip
+    chunks = _chunk_indexes(path)
     assert len(chunks) > 5
     bad = chunks[len(chunks) // 2]
     data = bytearray(path.read_bytes())
@@ -348,9 +354,7 @@ def test_recover_a_truncated_last_chunk_keeps_everything_before_it(tmp_path):
     whole = tmp_path / "whole.mcap"
     sent = _strings(topic, 200)
     _write(whole, {topic: STRING}, sent)
-    with whole.open("rb") as stream:
-        chunks = sorted(make_reader(stream).get_summary().chunk_indexes,
-                        key=lambda c: c.chunk_start_offset)  # fmt: skip
+    chunks = _chunk_indexes(whole)
     last = chunks[-1]
     torn = tmp_path / "torn.mcap"
     torn.write_bytes(whole.read_bytes()[: last.chunk_start_offset + last.chunk_length // 2])
