@@ -32,12 +32,17 @@ RUN apt-get update \
         ros-jazzy-sensor-msgs \
     && rm -rf /var/lib/apt/lists/*
 
-# What Ubuntu does not package: the MCAP writer of the recorder and player, pinned as in
-# requirements.txt / constraints.txt.
+# What Ubuntu does not package, pinned as in requirements.txt / constraints.txt: the MCAP
+# writer of the recorder and player; gymnasium for the environments of package gpfrl_gym (no
+# node imports it), with what it pulls in (Ubuntu's typing-extensions is older than it needs).
 RUN pip install --no-cache-dir --break-system-packages \
         mcap==1.6.0 \
         lz4==4.4.5 \
-        zstandard==0.26.0
+        zstandard==0.26.0 \
+        gymnasium==1.4.0 \
+        cloudpickle==3.1.3 \
+        farama-notifications==0.0.6 \
+        typing-extensions==4.16.0
 
 WORKDIR /ws
 COPY ros_ws/src src

@@ -15,7 +15,7 @@ from catkin_pkg.package import parse_package
 REPO = Path(__file__).resolve().parents[1]
 DOCKER = REPO / "docker"
 PACKAGES = ["khepera3", "khepera_msgs", "gpfrl_core", "khepera_driver", "gpfrl_sim",
-            "gpfrl_bringup"]  # fmt: skip
+            "gpfrl_bringup", "gpfrl_gym"]  # fmt: skip
 BASE = "ros:jazzy-ros-base"
 
 # rosdep key -> the apt package (Ubuntu 24.04, ROS 2 Jazzy) that provides it; None: in the
@@ -27,6 +27,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "python3-serial": "python3-serial",
     "python3-matplotlib": "python3-matplotlib",
     "python3-mcap-pip": "mcap",  # from PyPI, pinned
+    "python3-gymnasium-pip": "gymnasium",  # from PyPI, pinned (package gpfrl_gym only)
     "rclpy": None,
     "rcl_interfaces": None,
     "ament_index_python": None,
@@ -48,6 +49,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "khepera_msgs": "workspace",
     "gpfrl_sim": "workspace",
     "gpfrl_bringup": "workspace",
+    "gpfrl_gym": "workspace",
 }
 
 

@@ -31,6 +31,7 @@ KEY_OF_MODULE = {
     "serial": "python3-serial",
     "matplotlib": "python3-matplotlib",
     "mcap": "python3-mcap-pip",
+    "gymnasium": "python3-gymnasium-pip",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "rosbags": "python3-rosbags-pip",

@@ -43,7 +43,7 @@ from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import World, load_world
 from khepera3 import protocol
 from khepera3.protocol import IrReply, Reply
-from khepera3.robot import WHEEL_RADIUS, ir_proximity
+from khepera3.robot import IR_FULL_SCALE, WHEEL_RADIUS, ir_proximity
 from khepera_driver.client import KheperaCommands, LinkDown, LinkTimeout
 from khepera_driver.cycle import DriverCycle
 
@@ -61,7 +61,7 @@ class GraphSettings:
     firmware_revision: int = 0
     # khepera_driver
     port: str = "in-process"  # only named in the driver's log lines
-    ir_full_scale: float = 4000.0
+    ir_full_scale: float = IR_FULL_SCALE
     max_wheel_speed: float = 0.2  # m/s
     speed_factor: float = 0.0  # firmware units per mm/s; 0: from the B reply
     command_timeout: float = 5.0  # s (the demo's)

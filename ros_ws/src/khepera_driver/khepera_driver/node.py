@@ -76,7 +76,7 @@ class DriverSettings:
     max_wheel_speed: float = param(0.2, "m/s; a command with a faster wheel is scaled down, "
                                    "both wheels by one factor", above=0.0)  # fmt: skip
     ir_full_scale: float = param(
-        4000.0, "raw IR reading that normalises to 1 on ir/proximity", above=0.0
+        robot.IR_FULL_SCALE, "raw IR reading that normalises to 1 on ir/proximity", above=0.0
     )
     speed_factor: float = param(
         0.0, "firmware speed units per mm/s; 0 = from the firmware version (B)", minimum=0.0
