@@ -53,12 +53,15 @@ def test_gymnasium_s_checker_passes(env_id: str, kwargs: dict[str, Any]) -> None
 def test_the_ids_are_registered_on_import_and_by_module_prefix(tmp_path) -> None:
     assert set(gpfrl_gym.ENVIRONMENTS) <= set(gymnasium.registry)
     gpfrl_gym.register()  # again: no warning of an overridden id
-    # a fresh interpreter: "gpfrl_gym:<id>" imports the package for the user
+    # a fresh interpreter: "gpfrl_gym:<id>" imports the package for the user; and no ROS
+    # comes with any of the environments
     probe = ("import gymnasium, sys; env = gymnasium.make('gpfrl_gym:gpfrl/CartPole-v0'); "
-             "print(env.unwrapped.__class__.__name__, 'rclpy' in sys.modules)")  # fmt: skip
-    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True,
-                         text=True, check=True)  # fmt: skip
-    assert out.stdout.split() == ["CartPoleEnv", "False"]  # and no ROS came with it
+             "print(env.unwrapped.__class__.__name__); "
+             "[gymnasium.make(i).reset(seed=0) for i in sys.argv[1:]]; "
+             "print(sorted(m for m in sys.modules if m.split('.')[0] == 'rclpy'))")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", probe, KHEPERA, DC_MOTOR], cwd=tmp_path,
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    assert out.stdout.splitlines()[-2:] == ["CartPoleEnv", "[]"]
 
 
 def _rollout(env_id: str, seed: int, steps: int, **kwargs: Any) -> list[Any]:
