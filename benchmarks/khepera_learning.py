@@ -11,12 +11,17 @@ path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
 (:data:`VARIANTS`):
 
 * ``printed``: ``tasks/khepera_printed.yaml``, appendix D as printed;
-* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default
+* ``progress``: ``tasks/khepera_progress.yaml``, the node's default before issue 14
   (``learners/khepera_improved.yaml`` and a progress reward);
-* ``stall``: the default with a stall penalty (``stall: 1``: -1 for the forward agent when the
-  wheels report under a quarter of the commanded speed);
-* ``explore``: the default with stochastic exploration where the critic's prediction falls
-  below a baseline (``exploration: predicted_failure``, ``sigma0`` 0.2, ``baseline`` 0.05).
+* ``stall``: ``progress`` with a stall penalty (``stall: 1``: -1 for the forward agent when
+  the wheels report under a quarter of the commanded speed);
+* ``explore``: ``progress`` with stochastic exploration where the critic's prediction falls
+  below a baseline (``exploration: predicted_failure``, ``sigma0`` 0.2, ``baseline`` 0.05);
+* ``max``, ``max45``, ``max45_fixed``: issue 14's steps from ``progress``: regions as the
+  weighted maximum of their sensors (``clustering: max``), then ahead, behind and 45 degrees to
+  each side, then the declared turn-right prior held fixed;
+* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``max45_fixed`` with the
+  regions' peak hold (``hold: 0.9``), learner ``learners/khepera_reflex.yaml``.
 
 Reported per run: collisions per minute, the step and time of the last collision (learned when
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
@@ -79,12 +84,20 @@ PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning st
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
 STALL_METRES_PER_MINUTE = 0.5  # a minute with less travel than this is a stall
 #: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
+_AHEAD_45 = {"regions_deg": (0.0, 180.0, 45.0, -45.0)}  # front, back, front-left, front-right
+_FIXED = {"actor": {"prior": [{"input": "front", "mf": 1, "agent": "turn_right", "weight": 1.0,
+                               "fixed": True}]}}  # fmt: skip
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "printed": ("khepera_printed", {}, {}),
-    "default": ("khepera_avoidance", {}, {}),
-    "stall": ("khepera_avoidance", {"stall": 1.0}, {}),
-    "explore": ("khepera_avoidance", {}, {
+    "progress": ("khepera_progress", {}, {}),
+    "stall": ("khepera_progress", {"stall": 1.0}, {}),
+    "explore": ("khepera_progress", {}, {
         "exploration": {"width": "predicted_failure", "sigma0": 0.2, "baseline": 0.05}}),
+    # issue 14's steps from `progress` to `default`, one named change at a time
+    "max": ("khepera_progress", {"clustering": "max"}, {}),
+    "max45": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, {}),
+    "max45_fixed": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, _FIXED),
+    "default": ("khepera_avoidance", {}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

@@ -22,14 +22,20 @@ if TYPE_CHECKING:
 SECONDS = 30.0  # simulated
 PERIOD = 0.05  # the demo's control period
 SEED = 0
+#: The task file compared: `progress` (the default before issue 14) collides in its first 30 s,
+#: so the comparison covers the contact model; the default, which does not, shares every other
+#: code path (its changes are task settings and a learner option, run by the same task code).
+TASK = "khepera_progress"
 
 
 @pytest.fixture(scope="module")
 def demo_run(ros_workspace: Path, ros_isolation: object, tmp_path_factory: pytest.TempPathFactory):
+    from gpfrl_core.tasks import shipped_task_file
+
     out = tmp_path_factory.mktemp("khepera_demo_short")
     proc = subprocess.run(
         [sys.executable, "-m", "gpfrl_bringup.khepera_demo", "--minutes", str(SECONDS / 60.0),
-         "--seed", str(SEED), "--out", str(out)],
+         "--seed", str(SEED), "--out", str(out), "--task-file", str(shipped_task_file(TASK))],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     logs = "\n".join(f"--- {p.name} ---\n{p.read_text()}" for p in sorted(out.glob("logs/*.log")))
@@ -71,7 +77,9 @@ def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
     graph = GPFRL.load(demo_run / "policy.npz")  # saved when the graph stopped
     readings = graph.steps + 1  # the first reading resets the learner: no step
     assert readings >= SECONDS / PERIOD, readings
-    loop = KheperaInProcess("arena", seed=SEED)
+    from gpfrl_core.tasks import load_task_file, shipped_task_file
+
+    loop = KheperaInProcess("arena", seed=SEED, task_file=load_task_file(shipped_task_file(TASK)))
     cycles = loop.run(readings)
 
     # every control period's pose (sim/pose after each N), to 1e-9 m and rad

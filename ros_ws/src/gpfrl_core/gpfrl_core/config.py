@@ -85,12 +85,14 @@ class FiringConfig:
 @dataclass(frozen=True)
 class PriorConfig:
     """Declared prior knowledge: ``weight`` added to the initial weight of ``agent`` in every
-    rule that uses membership function ``mf`` (0-based) of input ``input``."""
+    rule that uses membership function ``mf`` (0-based) of input ``input``; with ``fixed``
+    those weights are a reflex that learning never changes."""
 
     input: str
     mf: int
     agent: str
     weight: float
+    fixed: bool = False
 
 
 @dataclass(frozen=True)

@@ -79,6 +79,9 @@ class Params(NamedTuple):
     start_zero: bool
     credit_previous: bool
     rule_trace: float
+    has_fixed: bool  # any weight held by a fixed prior (actor.prior[].fixed)
+    fixed: NDArray[np.float64]  # (J, K) 1 where the weight is held, else 0
+    w_fixed: NDArray[np.float64]  # (J, K) the held weights (the initial ones)
     noise_kind: int
     noise_scale: float
     noise_clip: float
@@ -183,6 +186,11 @@ def observe_kernel(
         actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)
     g = s.g_prev if c.trace_b else s.g
     actor.actor_update(s.w, c.alpha, s.rbar, s.e, g, c.w_lo, c.w_hi)
+    if c.has_fixed:  # the reflexes of fixed priors stay as declared
+        for j in range(s.w.shape[0]):
+            for k in range(s.w.shape[1]):
+                if c.fixed[j, k] != 0.0:
+                    s.w[j, k] = c.w_fixed[j, k]
     critic.critic_update(s.v, c.beta, c.critic_sign, s.rbar, s.trace, c.v_lo, c.v_hi)
     if c.trace_b:
         if terminal:
@@ -237,8 +245,28 @@ def step_kernel(
     return act_kernel(c, s, rng)
 
 
+def initial_weights(cfg: LearnerConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The actor's initial weights (``actor.init`` plus the declared priors on the rules that
+    use each prior's membership function) and where fixed priors hold them (1, else 0)."""
+    J, K = cfg.n_rules, len(cfg.agents)
+    w = np.full((J, K), cfg.actor.init)
+    fixed = np.zeros((J, K))
+    rules = fuzzy.rule_grid([len(inp.mfs) for inp in cfg.inputs])
+    names = [inp.name for inp in cfg.inputs]
+    for prior in cfg.actor.prior:  # rules using the function get the agent's prior weight
+        i = names.index(prior.input)
+        offset = sum(len(inp.mfs) for inp in cfg.inputs[:i])
+        where = rules[:, i] == offset + prior.mf
+        k = cfg.agents.index(prior.agent)
+        w[where, k] += prior.weight
+        if prior.fixed:
+            fixed[where, k] = 1.0
+    return w, fixed
+
+
 def make_params(cfg: LearnerConfig) -> Params:
     """The kernels' form of a configuration."""
+    w0, fixed = initial_weights(cfg)
     mfs = [(i, mf) for i, inp in enumerate(cfg.inputs) for mf in inp.mfs]
     inf = float("inf")
     w_lo, w_hi = cfg.actor.clamp or (-inf, inf)
@@ -279,6 +307,9 @@ def make_params(cfg: LearnerConfig) -> Params:
         start_zero=cfg.critic.start == "zero",
         credit_previous=cfg.credit.state == "previous",
         rule_trace=cfg.credit.rule_trace,
+        has_fixed=bool(fixed.any()),
+        fixed=fixed,
+        w_fixed=w0 * fixed,
         noise_kind=exploration.NOISE_WIDTHS[cfg.exploration.width],
         noise_scale=cfg.exploration.scale,
         noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,
@@ -300,13 +331,7 @@ def make_state(cfg: LearnerConfig) -> State:
     firing equally."""
     J, K, n_mf = cfg.n_rules, len(cfg.agents), sum(len(i.mfs) for i in cfg.inputs)
     zeros = np.zeros
-    w = np.full((J, K), cfg.actor.init)
-    rules = fuzzy.rule_grid([len(inp.mfs) for inp in cfg.inputs])
-    names = [inp.name for inp in cfg.inputs]
-    for prior in cfg.actor.prior:  # rules using the function get the agent's prior weight
-        i = names.index(prior.input)
-        offset = sum(len(inp.mfs) for inp in cfg.inputs[:i])
-        w[rules[:, i] == offset + prior.mf, cfg.agents.index(prior.agent)] += prior.weight
+    w = initial_weights(cfg)[0]
     return State(
         w=w, v=zeros((J, K)), g_prev=zeros((J, K)),
         g=zeros((J, K)), rho=zeros((J, K)), M=np.ones(J), M_new=zeros(J), trace=zeros(J),

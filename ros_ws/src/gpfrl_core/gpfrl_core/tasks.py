@@ -77,8 +77,22 @@ class KheperaTaskConfig:
     #: Directions (degrees) of the regions, in the order of the learner's inputs.
     regions_deg: tuple[float, ...] = (0.0, 180.0, 90.0, -90.0)  # front, back, left, right
     #: angle_weighted: eq. 6.3, weights (90 - angle to the region's direction) over the sensors
-    #: within 90 degrees; mean: appendix D's plain means over the same sensors.
-    clustering: str = field(default="angle_weighted", metadata=choices("angle_weighted", "mean"))
+    #: within 90 degrees; mean: appendix D's plain means over the same sensors; max: the
+    #: largest of those sensors' readings, each times (90 - angle) / 90 (one sensor near an
+    #: obstacle makes its region near: a mean dilutes a thin pole seen by one sensor).
+    clustering: str = field(default="angle_weighted",
+                            metadata=choices("angle_weighted", "mean", "max"))
+    #: Half-width (degrees) of a region: the sensors within it count, each weighted by
+    #: (half_width - angle to the region's direction) (eq. 6.3: 90).
+    half_width_deg: float = 90.0
+    #: Exponential smoothing of the region readings over the steps: x = smoothing x_prev +
+    #: (1 - smoothing) x_new (0: none, the dissertation's). Damps the IR noise (a fifth of the
+    #: reading at 3-10 cm) that can flip the policy from step to step.
+    smoothing: float = 0.0
+    #: Peak hold of the region readings: x = max(x_new, hold x_prev) (after the smoothing;
+    #: 0: none). A thin pole that slips between two sensors' cones as the robot closes in
+    #: stays seen, fading by this factor per step.
+    hold: float = 0.0
     #: A region reading at or above this is a collision: agent k gets -1 (section 6.2.2.1).
     threshold: float = 0.15
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
@@ -131,6 +145,12 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}: max_wheel_speed and output_scale must be > 0")
         if not self.robot_limit >= 0.0:
             raise ConfigError(f"{path}.robot_limit: must be >= 0, got {self.robot_limit}")
+        if not 0.0 < self.half_width_deg <= 180.0:
+            raise ConfigError(f"{path}.half_width_deg: must be in (0, 180], "
+                              f"got {self.half_width_deg}")  # fmt: skip
+        for name in ("smoothing", "hold"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise ConfigError(f"{path}.{name}: must be in [0, 1), got {getattr(self, name)}")
         if self.stall < 0.0 or not 0.0 < self.stall_ratio < 1.0:
             raise ConfigError(
                 f"{path}: stall must be >= 0 and stall_ratio in (0, 1), "
@@ -147,18 +167,23 @@ class KheperaAvoidance:
         weights = np.zeros((len(cfg.regions_deg), len(headings)))
         for k, direction in enumerate(np.radians(np.asarray(cfg.regions_deg))):
             angle = np.degrees(np.abs(np.angle(np.exp(1j * (headings - direction)))))
-            inside = angle < 90.0
-            weights[k] = np.where(inside, 90.0 - angle, 0.0)
+            inside = angle < cfg.half_width_deg
+            weights[k] = np.where(inside, cfg.half_width_deg - angle, 0.0)
             if cfg.clustering == "mean":
                 weights[k] = inside.astype(float)
         if np.any(weights.sum(axis=1) == 0.0):
-            raise ConfigError("khepera: a region has no sensor within 90 degrees")
-        self.weights = weights / weights.sum(axis=1, keepdims=True)
+            raise ConfigError(f"khepera: a region has no sensor within {cfg.half_width_deg:g} "
+                              "degrees")  # fmt: skip
+        self._max = cfg.clustering == "max"
+        self.weights = weights / (cfg.half_width_deg if self._max
+                                  else weights.sum(axis=1, keepdims=True))  # fmt: skip
         to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
         self._front = int(np.argmax(np.cos(to)))
         self._back = int(np.argmin(np.cos(to)))
         self._last_wheels = np.zeros(2)
         self._measured: NDArray[np.float64] | None = None
+        self._smoothed: NDArray[np.float64] | None = None
+        self._held: NDArray[np.float64] | None = None
 
     def measured_wheels(self, wheels: ArrayLike) -> None:
         """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms
@@ -170,11 +195,15 @@ class KheperaAvoidance:
         return self.weights.shape[1]
 
     def inputs(self, proximity: ArrayLike) -> NDArray[np.float64]:
-        """Eq. 6.3: region readings from the normalised ring readings (the first n_sensors)."""
+        """Eq. 6.3 (or the weighted maximum of ``clustering: max``): region readings from the
+        normalised ring readings (the first n_sensors)."""
         ir = np.asarray(proximity, dtype=np.float64)
         if ir.shape[0] < self.n_sensors:
             raise ValueError(f"expected at least {self.n_sensors} IR readings, got {ir.shape[0]}")
-        return self.weights @ np.clip(ir[: self.n_sensors], 0.0, 1.0)
+        ring = np.clip(ir[: self.n_sensors], 0.0, 1.0)
+        if self._max:
+            return np.max(self.weights * ring, axis=1)
+        return self.weights @ ring
 
     def reward(self, regions: NDArray[np.float64]) -> NDArray[np.float64]:
         """Section 6.2.2.1's -1 per colliding region (or shared), plus the progress terms for
@@ -224,7 +253,15 @@ class KheperaAvoidance:
         wheels = None if observation.wheels is None else check_wheels(observation.wheels)
         if wheels is not None:
             self._measured = wheels
-        return self.inputs(ir)
+        x = self.inputs(ir)
+        a = self.cfg.smoothing
+        if a > 0.0:
+            x = x if self._smoothed is None else a * self._smoothed + (1.0 - a) * x
+            self._smoothed = x
+        if self.cfg.hold > 0.0:
+            x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
+            self._held = x
+        return x
 
     def failed(self, regions: NDArray[np.float64]) -> bool:
         """Never: obstacle avoidance has no trials."""

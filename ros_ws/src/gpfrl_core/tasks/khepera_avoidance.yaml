@@ -1,19 +1,26 @@
 # The Khepera III obstacle-avoidance task of the learning node (section 6.2.2).
 # `learner` names a configuration shipped in learners/ (or a path next to this file, or a
 # mapping); `settings` are the task's (gpfrl_core.tasks.KheperaTaskConfig).
-# Default: learners/khepera_improved.yaml with a progress reward, the variant that roams;
+# Default (issue 14): the variant that holds best in generated worlds it was not tuned in
+# (benchmarks/khepera_learning.md). tasks/khepera_progress.yaml, the default before it, with
+# these named changes, each measured on the tuning split:
+# - clustering: max -- a region reads the largest of its sensors (each times
+#   (90 - angle) / 90) instead of eq. 6.3's weighted mean, which dilutes a thin pole or a
+#   box corner seen by one sensor below the collision threshold;
+# - regions ahead, behind and 45 degrees to each side (not 90): an obstacle ahead and to one
+#   side punishes the agent turning toward it;
+# - hold: 0.9 -- a region keeps max(new, 0.9 x previous): an obstacle that slips between two
+#   sensors' cones as the robot closes in stays seen for about half a second;
+# - the learner learners/khepera_reflex.yaml: the declared turn-right prior held fixed.
 # tasks/khepera_printed.yaml is appendix D as printed.
 task: khepera_avoidance
-learner: khepera_improved
+learner: khepera_reflex
 settings:
-  clustering: angle_weighted   # eq. 6.3 (appendix D: mean)
+  regions_deg: [0.0, 180.0, 45.0, -45.0]   # front, back, front-left, front-right
+  clustering: max              # eq. 6.3: angle_weighted (appendix D: mean)
+  hold: 0.9
   threshold: 0.15              # a region at or above it is a collision (-1 for its agent)
   reward: per_region           # appendix D
   progress: 0.2                # + 0.2 x forward speed / max per step: travelling pays
-  turning: 0.0
-  stall: 0.0                   # off. 1: -1 for the forward (backward) agent when the wheels
-                               # report under stall_ratio of the commanded speed; fewer stalled
-                               # minutes but more collisions late (benchmarks/khepera_learning.py)
-  stall_ratio: 0.25
   max_wheel_speed: 0.0833      # m/s: appendix D's 12000 firmware units
   output_scale: 12000.0        # appendix D's gain: wheels = u / 12000 * max_wheel_speed

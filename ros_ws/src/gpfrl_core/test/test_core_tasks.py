@@ -3,6 +3,7 @@ DC-motor tasks through the task interface, the runner's trial choreography, task
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -46,8 +47,38 @@ def test_appendix_d_plain_means_over_the_same_sensors() -> None:
     np.testing.assert_allclose(task.inputs([0.3, 0.6, 0.0, 1.0]), [0.45, 0.3])
 
 
+def test_max_clustering_lets_one_sensor_make_its_region_near() -> None:
+    cfg = KheperaTaskConfig(headings_deg=(0.0, 45.0, 90.0, 180.0), regions_deg=(0.0, 90.0))
+    mean = KheperaAvoidance(cfg)
+    peak = KheperaAvoidance(dataclasses.replace(cfg, clustering="max"))
+    pole = [0.0, 1.0, 0.0, 0.0]  # a thin pole seen by the 45-degree sensor alone, at contact
+    # eq. 6.3 dilutes it to a third; the weighted maximum keeps (90 - 45) / 90 of it
+    np.testing.assert_allclose(mean.inputs(pole), [1 / 3, 1 / 3])
+    np.testing.assert_allclose(peak.inputs(pole), [0.5, 0.5])
+    np.testing.assert_allclose(peak.inputs([0.3, 0.6, 0.0, 1.0]), [0.3, 0.3])
+    narrow = KheperaAvoidance(dataclasses.replace(cfg, clustering="max", half_width_deg=45.0))
+    np.testing.assert_allclose(narrow.inputs(pole), [0.0, 0.0])  # 45 degrees away: outside
+    np.testing.assert_allclose(narrow.inputs([0.3, 0.0, 0.6, 0.0]), [0.3, 0.6])
+    with pytest.raises(ValueError, match="a region has no sensor within 10 degrees"):
+        KheperaAvoidance(KheperaTaskConfig(headings_deg=(45.0,), regions_deg=(0.0,),
+                                           half_width_deg=10.0))  # fmt: skip
+
+
+def test_smoothing_averages_the_regions_over_the_readings() -> None:
+    task = KheperaAvoidance(KheperaTaskConfig(headings_deg=(0.0,), regions_deg=(0.0,),
+                                              smoothing=0.75))  # fmt: skip
+    first = task.observe(KheperaObservation([0.4]))  # the first reading is taken as it is
+    np.testing.assert_allclose(first, [0.4])
+    np.testing.assert_allclose(task.observe(KheperaObservation([0.0])), [0.3])
+    np.testing.assert_allclose(task.observe(KheperaObservation([0.0])), [0.225])
+    task.observe(KheperaObservation([1.0]))  # a refused reading leaves the average alone:
+    with pytest.raises(ValueError, match="IR readings in"):
+        task.observe(KheperaObservation([float("nan")]))
+    np.testing.assert_allclose(task.observe(KheperaObservation([1.0])), [0.5640625])
+
+
 def test_robot_regions_see_the_right_sensors() -> None:
-    task = make_task(load_task_file(TASKS / "khepera_avoidance.yaml"))
+    task = make_task(load_task_file(TASKS / "khepera_progress.yaml"))  # eq. 6.3 at 0/180/+-90
     front_only = np.zeros(11)
     front_only[[3, 4]] = 1.0  # front_left, front_right
     front, back, left, right = task.inputs(front_only)
@@ -55,6 +86,22 @@ def test_robot_regions_see_the_right_sensors() -> None:
     left_only = np.zeros(11)
     left_only[1] = 1.0  # left_90
     assert np.argmax(task.inputs(left_only)) == 2
+
+
+def test_the_default_regions_see_one_sensor_at_full_weight_where_it_looks() -> None:
+    task = make_task(load_task_file(TASKS / "khepera_avoidance.yaml"))  # max at 0/180/+-45
+    for sensor, region in ((2, 2), (5, 3), (8, 1)):  # left_45, right_45, back
+        ir = np.zeros(11)
+        ir[sensor] = 1.0
+        x = task.inputs(ir)
+        assert np.argmax(x) == region and x[region] > 0.95, (sensor, x)
+    pole = np.zeros(11)
+    pole[2] = 1.0  # one sensor at 42.8 degrees touching a pole: the front is near (> 0.15)
+    assert task.inputs(pole)[0] > 2 * task.cfg.threshold
+    left_90 = np.zeros(11)
+    left_90[1] = 1.0  # beside the robot: the front-left region, not the front, reads it
+    front, _, front_left, front_right = task.inputs(left_90)
+    assert front < task.cfg.threshold < front_left and front_right == 0.0
 
 
 def test_per_region_rewards_and_the_progress_terms() -> None:
@@ -392,6 +439,7 @@ def test_declared_prior_adds_to_the_rules_that_use_the_function() -> None:
     np.testing.assert_array_equal(learner.w[:, :3], 0.0)
     bad = cfg.to_dict()
     bad["actor"]["prior"] = [{"input": "top", "mf": 1, "agent": "forward", "weight": 1.0}]
+    assert not learner.params.has_fixed
     with pytest.raises(ValueError, match=r"actor.prior\[0\].input: no input named 'top'"):
         load_config(bad)
 
@@ -404,3 +452,25 @@ def test_a_shipped_file_is_found_by_name_only(name: str) -> None:
     with pytest.raises(ConfigError, match="learners: "):
         shipped_learner(name)
     assert shipped_learner("khepera_improved").parent.name == "learners"
+
+
+def test_a_fixed_prior_is_a_reflex_that_learning_leaves_alone() -> None:
+    from gpfrl_core import GPFRL, load_config
+    from gpfrl_core.config import shipped_learner
+
+    data = load_config(shipped_learner("khepera_improved")).to_dict()
+    data["actor"]["prior"] = [
+        {"input": "front", "mf": 1, "agent": "turn_right", "weight": 2.0, "fixed": True},
+        {"input": "left", "mf": 1, "agent": "forward", "weight": -1.0},
+    ]
+    learner = GPFRL(load_config(data))
+    rules = learner.params.rules
+    held = rules[:, 0] == 1  # front near
+    x = [0.3, 0.0, 0.3, 0.0]  # front and left near: both priors' rules fire
+    learner.reset(x)
+    for _ in range(50):  # every agent punished: all weights fall but the held ones
+        learner.step(x, r=-1.0)
+    np.testing.assert_array_equal(learner.w[held, 3], 2.0)
+    assert np.all(learner.w[~held, 3] < 0.0)
+    left_near = rules[:, 2] == 5  # the left input's "near" (functions are numbered in order)
+    assert np.all(learner.w[left_near & held, 0] < -1.0)  # not fixed: it learns from -1
