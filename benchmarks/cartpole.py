@@ -15,20 +15,28 @@ Variants (``--variant``, or ``--all`` for every variant, the readings and the sw
 * ``printed_degrees``: the same in degrees with Table 6.6's theta_dot centres +-0.5 (the
   shipped ``learners/cartpole_appendix_b.yaml``).
 * ``guarded``: ``printed_degrees`` with 1/rho kept finite (|rho| >= 1e-3).
-* ``improved`` (the default; ``learners/cartpole_improved.yaml``, which the learning node's
-  cart-pole task uses too): GPFRL made to learn from scratch with named changes: the
-  failure credited to the state that failed (``credit.state: previous``, ``critic.terminal:
-  td``), the critic stepping in the TD direction (``critic.direction: td``), a plain bounded
-  actor step instead of (1/rho) e^-w (``actor.gradient: one``), eligibility traces over recent
-  rules (``credit.rule_trace: 0.8``), the exploration the actor took as its credit
-  (``actor.action_credit: noise``) and exploration that fades where the critic predicts no
-  failure (``exploration.width: predicted_failure``, sigma0 0.3); alpha 100, beta 0.5. Tuned
-  on seeds 1000-1015; evaluated on seeds from ``--seed`` (0) on.
+* ``improved`` (``learners/cartpole_improved.yaml``): GPFRL made to learn from scratch with
+  named changes: the failure credited to the state that failed (``credit.state: previous``,
+  ``critic.terminal: td``), the critic stepping in the TD direction (``critic.direction:
+  td``), a plain bounded actor step instead of (1/rho) e^-w (``actor.gradient: one``),
+  eligibility traces over recent rules (``credit.rule_trace: 0.8``), the exploration the
+  actor took as its credit (``actor.action_credit: noise``) and exploration that fades where
+  the critic predicts no failure (``exploration.width: predicted_failure``, sigma0 0.3);
+  alpha 100, beta 0.5. Tuned on seeds 1000-1015; evaluated on seeds from ``--seed`` (0) on.
 * ``prior``: ``improved`` started from a declared prior rule table instead of zeros (Table
   6.9 marks GPFRL as using a-priori knowledge): rho_j = tanh(0.1 s_x + 0.2 s_xdot + 1.0
   s_theta + 0.5 s_thetadot), s = -1 for a rule's N function and +1 for its P function.
+* ``refined`` (the default, :data:`DEFAULT`; ``learners/cartpole_refined.yaml``, which the
+  learning node's cart-pole task uses too): ``improved``, still from zero weights, with the
+  fuzzy basis functions of eq. 5.6 (``firing.normalise``), three theta_dot functions (N, Z,
+  P at -10, 0, +10 deg/s, sd 8: 24 rules) instead of two at +-0.5 deg/s, x's centres at
+  +-1 m (sd 0.8), gamma 0.995, beta 1.5 and sigma0 0.4. Tuned on seeds 1000-1159.
+* ``refined_unnormalised``, ``refined_two_thetadot``, ``refined_x_centres``,
+  ``refined_gamma_098``, ``refined_critic_exploration``: ``refined`` with one of its changes
+  undone (what each is worth).
 
-Run: ``python -m benchmarks.cartpole [--variant NAME] [--runs 100] [--all] [--seed S]``.
+Run: ``python -m benchmarks.cartpole [--variant NAME] [--runs 100] [--all] [--seed S]
+[--threads 2]``.
 """
 
 from __future__ import annotations
@@ -82,7 +90,28 @@ VARIANTS = {
                         config="cartpole_improved"),
     "prior": Variant("improved, from a declared prior rule table", {}, True, prior=True,
                      config="cartpole_improved"),
+    "refined": Variant("improved with basis functions, three theta_dot functions, gamma 0.995",
+                       {}, True, config="cartpole_refined"),
+    # what each of refined's changes is worth: refined with one of them undone
+    "refined_unnormalised": Variant("refined with the raw strengths (firing.normalise false)",
+                                    {"firing": {"normalise": False}}, True,
+                                    config="cartpole_refined"),
+    "refined_two_thetadot": Variant("refined with improved's two theta_dot functions (+-0.5)",
+                                    {"inputs": {"theta_dot": "cartpole_improved"}}, True,
+                                    config="cartpole_refined"),
+    "refined_x_centres": Variant("refined with improved's x functions (+-1.5 m, sd 0.93)",
+                                 {"inputs": {"x": "cartpole_improved"}}, True,
+                                 config="cartpole_refined"),
+    "refined_gamma_098": Variant("refined with improved's gamma 0.98",
+                                 {"critic": {"gamma": 0.98}}, True, config="cartpole_refined"),
+    "refined_critic_exploration": Variant("refined with improved's beta 0.5 and sigma0 0.3",
+                                          {"critic": {"beta": 0.5},
+                                           "exploration": {"sigma0": 0.3}}, True,
+                                          config="cartpole_refined"),
 }  # fmt: skip
+
+#: The variant whose learner the learning node's cart-pole task uses (tasks/cartpole.yaml).
+DEFAULT = "refined"
 
 
 @functools.cache
@@ -91,20 +120,30 @@ def _base_config(name: str) -> dict[str, Any]:
     return load_config(shipped_learner(name)).to_dict()
 
 
+def _shipped_input(learner: str, name: str) -> dict[str, Any]:
+    """Input ``name`` (scale and membership functions) of the shipped learner ``learner``."""
+    return copy.deepcopy(next(i for i in _base_config(learner)["inputs"] if i["name"] == name))
+
+
 def make_config(variant: Variant, seed: int, **reading: Any) -> LearnerConfig:
     """The variant's configuration, with a reading's inputs, T-norm or noise if given."""
     cfg = copy.deepcopy(_base_config(variant.config))
     opts = {**variant.inputs, **reading}
-    unit = opts.get("theta_unit", DEG)
-    centre = opts.get("thetadot_centre", 0.5)
-    for inp in cfg["inputs"][2:]:
-        inp["scale"] = unit
-    cfg["inputs"][3]["mfs"] = [
-        {"shape": "left", "centre": -centre, "sigma": 0.62 * centre},
-        {"shape": "right", "centre": centre, "sigma": 0.62 * centre},
-    ]
+    if "theta_unit" in opts or "thetadot_centre" in opts:  # a reading of appendix B's inputs
+        unit = opts.get("theta_unit", DEG)
+        centre = opts.get("thetadot_centre", 0.5)
+        for inp in cfg["inputs"][2:]:
+            inp["scale"] = unit
+        cfg["inputs"][3]["mfs"] = [
+            {"shape": "left", "centre": -centre, "sigma": 0.62 * centre},
+            {"shape": "right", "centre": centre, "sigma": 0.62 * centre},
+        ]
     for key, value in variant.overrides.items():
-        cfg[key] = {**cfg.get(key, {}), **value}
+        if key == "inputs":  # {input name: the shipped learner whose functions it takes}
+            cfg[key] = [_shipped_input(value[inp["name"]], inp["name"]) if inp["name"] in value
+                        else inp for inp in cfg[key]]  # fmt: skip
+        else:
+            cfg[key] = {**cfg.get(key, {}), **value}
     if "tnorm" in opts:
         cfg["firing"]["tnorm"] = opts["tnorm"]
     if "noise" in opts:
@@ -127,10 +166,21 @@ def prior_weights(learner: GPFRL) -> np.ndarray:
 
 def positive_force_table(learner: GPFRL) -> list[list[float]]:
     """Table 6.8: probability of a positive force per rule, rows (x, x_dot), columns
-    (theta, theta_dot), each N then P; for the signed S that is (1 + rho) / 2."""
+    (theta, theta_dot), each input's functions in order (N then P, or N, Z, P); for the signed
+    S that is (1 + rho) / 2."""
     rho = learner.rule_probabilities()[:, 0]
     p = (1.0 + rho) / 2.0 if learner.params.s_kind == 1 else rho
-    return p.reshape(4, 4).round(3).tolist()
+    n = [len(inp.mfs) for inp in learner.config.inputs]
+    return p.reshape(n[0] * n[1], n[2] * n[3]).round(3).tolist()
+
+
+def table_labels(config: LearnerConfig) -> tuple[list[str], list[str]]:
+    """The row (x, x_dot) and column (theta, theta_dot) labels of :func:`positive_force_table`:
+    N, Z or P for each input's left, centre or right function."""
+    letter = {"left": "N", "centre": "Z", "right": "P"}
+    names = [[letter[mf.shape] for mf in inp.mfs] for inp in config.inputs]
+    return ([f"{a} {b}" for a, b in product(names[0], names[1])],
+            [f"{a} {b}" for a, b in product(names[2], names[3])])  # fmt: skip
 
 
 def run_one(variant: Variant, seed: int, max_trials: int, max_steps: int,
@@ -168,12 +218,13 @@ def run_one(variant: Variant, seed: int, max_trials: int, max_steps: int,
 
 
 def protocol(variant: Variant, runs: int, seed: int, max_trials: int, max_steps: int,
-             label: str, **reading: Any) -> dict[str, Any]:  # fmt: skip
-    """``runs`` runs on two threads (the kernels release the GIL); the summary figures."""
+             label: str, threads: int = 2, **reading: Any) -> dict[str, Any]:  # fmt: skip
+    """``runs`` runs on ``threads`` threads (the kernels release the GIL; each run's figures
+    depend on its seed alone); the summary figures."""
     progress = common.Progress(label, runs)
     results: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(max_workers=2) as pool:
+    with ThreadPoolExecutor(max_workers=threads) as pool:
         jobs = [pool.submit(run_one, variant, seed + i, max_trials, max_steps, **reading)
                 for i in range(runs)]  # fmt: skip
         for job in jobs:
@@ -208,7 +259,7 @@ def pure_python_ns_per_step(seed: int) -> float:
     """ns per step of the very same loop uncompiled (GPFRL_NO_JIT=1), in a subprocess."""
     code = (
         "import sys, json; sys.path.insert(0, sys.argv[1]); from benchmarks import cartpole as b; "
-        "r = b.run_one(b.VARIANTS['improved'], int(sys.argv[2]), 3, 1000); "
+        "r = b.run_one(b.VARIANTS[b.DEFAULT], int(sys.argv[2]), 3, 1000); "
         "print(json.dumps(r['kernel_s'] / r['steps'] * 1e9))"
     )
     repo = str(Path(__file__).resolve().parents[1])  # where the benchmarks package is
@@ -238,14 +289,14 @@ def plot_distribution(summary: dict[str, Any], name: str, path: Path) -> None:
 
 def plot_table(table: list[list[float]], name: str, path: Path) -> None:
     plt = common.pyplot()
-    fig, ax = plt.subplots(figsize=(4.6, 4.0))
+    rows, cols = table_labels(make_config(VARIANTS[name], 0))
+    fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(cols), 4.0))
     im = ax.imshow(np.array(table), vmin=0.0, vmax=1.0, cmap="coolwarm")
-    labels = ["N N", "N P", "P N", "P P"]
-    ax.set_xticks(range(4), labels)
-    ax.set_yticks(range(4), labels)
+    ax.set_xticks(range(len(cols)), cols)
+    ax.set_yticks(range(len(rows)), rows)
     ax.set_xlabel("theta, theta_dot")
     ax.set_ylabel("x, x_dot")
-    for i, j in product(range(4), range(4)):
+    for i, j in product(range(len(rows)), range(len(cols))):
         ax.text(j, i, f"{table[i][j]:.2f}", ha="center", va="center", fontsize=9)
     ax.set_title(f"Table 6.8: P(positive force), {name}", fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.046)
@@ -279,13 +330,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--all", action="store_true", help="every variant, readings, sweeps")
     parser.add_argument("--reading-runs", type=int, default=20)
     parser.add_argument("--sweep-runs", type=int, default=10)
+    parser.add_argument("--threads", type=int, default=2,
+                        help="runs at a time (2; the figures do not depend on it)")  # fmt: skip
     args = parser.parse_args(argv)
-    if args.runs < 1 or args.max_trials < 1 or args.max_steps < 1:
-        parser.error("--runs, --max-trials and --max-steps must be positive")
-    names = list(VARIANTS) if args.all else (args.variant or ["improved"])
+    if args.runs < 1 or args.max_trials < 1 or args.max_steps < 1 or args.threads < 1:
+        parser.error("--runs, --max-trials, --max-steps and --threads must be positive")
+    names = list(VARIANTS) if args.all else (args.variant or [DEFAULT])
     params = {"variants": names, "runs": args.runs, "max_trials": args.max_trials,
               "max_steps": args.max_steps, "seed": args.seed, "all": args.all,
-              "numba": JIT_ENABLED, "out": args.out}  # fmt: skip
+              "threads": args.threads, "numba": JIT_ENABLED, "out": args.out}  # fmt: skip
     common.announce("cartpole", params)
     make = GPFRL(make_config(VARIANTS["improved"], 0))
     run_one(VARIANTS["improved"], 0, 2, 10)  # compile or load the kernels before timing
@@ -294,13 +347,13 @@ def main(argv: list[str] | None = None) -> int:
     variants = {}
     for name in names:
         variants[name] = protocol(VARIANTS[name], args.runs, args.seed, args.max_trials,
-                                  args.max_steps, name)  # fmt: skip
+                                  args.max_steps, name, args.threads)  # fmt: skip
         v = variants[name]
         print(f"  {name}: {args.runs - v['failed_runs'] - v['diverged_runs']} balanced, "
               f"{v['failed_runs']} failed, {v['diverged_runs']} NaN; trials mean "
               f"{v['mean_trials']}, min {v['min_trials']}, max {v['max_trials']}; "
               f"{v['wall_s']:.1f} s")  # fmt: skip
-    main_name = "improved" if "improved" in names else names[0]
+    main_name = DEFAULT if DEFAULT in names else names[0]
     main_v = variants[main_name]
     print("  timing the same loop uncompiled ...", flush=True)
     py_ns = pure_python_ns_per_step(args.seed)
@@ -346,7 +399,7 @@ def readings(args: Any) -> list[dict[str, Any]]:
         if noise is not None:
             reading["noise"] = noise
         s = protocol(VARIANTS[name], runs, args.seed + 5000, args.max_trials, args.max_steps,
-                     label, **reading)  # fmt: skip
+                     label, args.threads, **reading)  # fmt: skip
         out.append({"variant": name, "theta_unit": "deg" if unit == DEG else "rad",
                     "thetadot_centre": centre, "tnorm": tnorm,
                     "noise": noise or "predicted_failure",
@@ -370,7 +423,7 @@ def sweeps(args: Any) -> dict[str, list[dict[str, Any]]]:
             for value in values:
                 s = protocol(VARIANTS[name], args.sweep_runs, args.seed + 9000,
                              args.max_trials, args.max_steps, f"{name} {key}={value}",
-                             **{key: value})  # fmt: skip
+                             args.threads, **{key: value})  # fmt: skip
                 out[name].append({"parameter": key, "value": value,
                                   **{k: s[k] for k in ("mean_trials", "failed_runs",
                                                        "diverged_runs")}})  # fmt: skip

@@ -1,14 +1,19 @@
 """A small learning check on the cart-pole: GPFRL with the named changes learns to balance,
-and the same learner with its actor frozen does not (fails when learning breaks)."""
+and the same learner with its actor frozen does not (fails when learning breaks); the default
+(``refined``, the node's learner) learns within a few tens of trials."""
 
 from __future__ import annotations
 
 from benchmarks import cartpole as bench
 
 
-def _outcomes(alpha: float, seeds: range) -> list[str]:
-    variant = bench.VARIANTS["improved"]  # learners/cartpole_improved.yaml
-    return [bench.run_one(variant, seed, 150, 10_000, alpha=alpha)["outcome"] for seed in seeds]
+def _runs(name: str, alpha: float, seeds: range) -> list[dict]:
+    variant = bench.VARIANTS[name]  # learners/cartpole_<name>.yaml
+    return [bench.run_one(variant, seed, 150, 10_000, alpha=alpha) for seed in seeds]
+
+
+def _outcomes(alpha: float, seeds: range, name: str = "improved") -> list[str]:
+    return [r["outcome"] for r in _runs(name, alpha, seeds)]
 
 
 def test_improved_gpfrl_learns_to_balance_and_a_frozen_actor_does_not() -> None:
@@ -16,6 +21,22 @@ def test_improved_gpfrl_learns_to_balance_and_a_frozen_actor_does_not() -> None:
     learned = _outcomes(100.0, seeds)
     assert learned.count("balanced") >= 5, learned  # 10,000 steps within 150 trials
     assert _outcomes(0.0, seeds).count("balanced") == 0
+
+
+def test_the_default_learns_from_zero_weights_in_a_few_tens_of_trials() -> None:
+    """The node's cart-pole learner (tasks/cartpole.yaml: learners/cartpole_refined.yaml) is
+    the benchmark's default; from zero weights every run balances 10,000 steps within 30
+    trials, and with its actor frozen none does."""
+    from gpfrl_core.tasks import load_task_file, task_file_path
+
+    assert bench.DEFAULT == "refined"
+    tf = load_task_file(task_file_path("cartpole"))
+    assert tf.learner.replace(seed=3) == bench.make_config(bench.VARIANTS[bench.DEFAULT], 3)
+    assert not tf.learner.actor.prior and tf.learner.actor.init == 0.0  # nothing known a priori
+    seeds = range(2000, 2006)  # not the tuning seeds, not the evaluation seeds
+    learned = _runs(bench.DEFAULT, 100.0, seeds)
+    assert all(r["outcome"] == "balanced" and r["trials"] <= 30 for r in learned), learned
+    assert _outcomes(0.0, seeds, bench.DEFAULT).count("balanced") == 0
 
 
 def test_printed_appendix_b_diverges_to_nan() -> None:
@@ -38,7 +59,7 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     from gpfrl_core.tasks import load_task_file, make_task, task_file_path
     from gpfrl_sim.plants.cartpole import CartPole, CartPoleParams
 
-    tf = load_task_file(task_file_path("cartpole"))  # the node's: learners/cartpole_improved.yaml
+    tf = load_task_file(task_file_path("cartpole"))  # the node's: learners/cartpole_refined.yaml
     compiled, learner = GPFRL(tf.learner.replace(seed=7)), GPFRL(tf.learner.replace(seed=7))
     max_trials, max_steps = 15, 3000
     _, used, total = run(compiled.params, compiled.state, compiled.rng, CartPoleParams(),

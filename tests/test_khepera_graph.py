@@ -161,7 +161,7 @@ def _topic_counts(folder: Path) -> dict[str, int]:
 
 
 #: The cart-pole run compared with the benchmark's: seed 1 learns to balance 500 steps in its
-#: 8th trial (1619 steps; two of its failed trials are longer than 300 steps).
+#: 14th trial (3341 steps; four of its failed trials are longer than 400 steps).
 CARTPOLE_SEED, BALANCE, MAX_TRIALS = 1, 500, 500
 
 
@@ -189,7 +189,7 @@ def test_the_cartpole_demo_takes_the_benchmarks_steps(
     ros_workspace: Path, ros_isolation: object, tmp_path: Path
 ) -> None:
     """`make demo ARGS='--task cartpole'` (the graph in lock-step) and the benchmark's run
-    (benchmarks.cartpole.run_one, variant improved: the task file's learner) for the same seed,
+    (benchmarks.cartpole.run_one, its default variant: the task file's learner) for the same seed,
     max_steps = --balance and max trials report the same figures, and the plant is in the same
     state, to the bit, after the benchmark's last step: the graph took the benchmark's steps."""
     from benchmarks import cartpole as bench
@@ -198,7 +198,7 @@ def test_the_cartpole_demo_takes_the_benchmarks_steps(
     s = _plant_run(tmp_path, "--task", "cartpole", "--seed", str(CARTPOLE_SEED),
                    "--balance", str(BALANCE), "--max-trials", str(MAX_TRIALS),
                    "--max-steps", "30000")  # fmt: skip
-    variant = bench.VARIANTS["improved"]
+    variant = bench.VARIANTS[bench.DEFAULT]
     ref = bench.run_one(variant, CARTPOLE_SEED, MAX_TRIALS, BALANCE)
     assert ref["outcome"] == "balanced" and ref["trials"] > 2, ref  # failures are compared too
     assert s["figures_from"] == "recording", s
