@@ -34,6 +34,8 @@ Variants (``--variant``, or ``--all`` for every variant, the readings and the sw
 * ``refined_unnormalised``, ``refined_two_thetadot``, ``refined_x_centres``,
   ``refined_gamma_098``, ``refined_critic_exploration``: ``refined`` with one of its changes
   undone (what each is worth).
+* ``refined_separate_traces``: ``refined`` with a trace decay for the critic (0.9) apart from
+  the actor's (0.8, ``credit.actor_trace``): measured, not adopted.
 
 Run: ``python -m benchmarks.cartpole [--variant NAME] [--runs 100] [--all] [--seed S]
 [--threads 2]``.
@@ -108,6 +110,11 @@ VARIANTS = {
                                           {"critic": {"beta": 0.5},
                                            "exploration": {"sigma0": 0.3}}, True,
                                           config="cartpole_refined"),
+    # a lever measured and not adopted
+    "refined_separate_traces": Variant("refined with the critic's trace decaying by 0.9, the "
+                                       "actor's by 0.8 (credit.actor_trace)",
+                                       {"credit": {"rule_trace": 0.9, "actor_trace": 0.8}}, True,
+                                       config="cartpole_refined"),
 }  # fmt: skip
 
 #: The variant whose learner the learning node's cart-pole task uses (tasks/cartpole.yaml).

@@ -172,10 +172,16 @@ class CreditConfig:
     #: Decay lambda of traces over recently fired rules (Barto et al. 1983's form):
     #: e <- lambda e + (1 - lambda) M (times the exploration taken, for the actor); 0: no trace.
     rule_trace: float = 0.0
+    #: Decay of the actor's trace alone (its eligibility e_jk); null: ``rule_trace``, one decay
+    #: for the critic's trace and the actor's.
+    actor_trace: float | None = None
 
     def check(self, path: str) -> None:
         if not 0.0 <= self.rule_trace < 1.0:
             raise ConfigError(f"{path}.rule_trace: must be in [0, 1), got {self.rule_trace}")
+        if self.actor_trace is not None and not 0.0 <= self.actor_trace < 1.0:
+            raise ConfigError(f"{path}.actor_trace: must be in [0, 1) or null, got "
+                              f"{self.actor_trace}")  # fmt: skip
 
 
 @dataclass(frozen=True)

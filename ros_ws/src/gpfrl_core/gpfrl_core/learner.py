@@ -79,6 +79,7 @@ class Params(NamedTuple):
     start_zero: bool
     credit_previous: bool
     rule_trace: float
+    actor_trace: float
     noise_kind: int
     noise_scale: float
     noise_clip: float
@@ -173,11 +174,12 @@ def observe_kernel(
     critic.internal_reinforcement(s.r, s.p, s.p_old, c.gamma, c.td_form, s.rbar)
     credited = s.M if c.credit_previous else s.M_new
     lam = c.rule_trace
+    lam_a = c.actor_trace
     for j in range(credited.shape[0]):
         s.trace[j] = lam * s.trace[j] + (1.0 - lam) * credited[j]
         for k in range(s.e.shape[1]):
             taken = s.eta[k] if c.noise_credit else 1.0
-            s.e[j, k] = lam * s.e[j, k] + (1.0 - lam) * credited[j] * taken
+            s.e[j, k] = lam_a * s.e[j, k] + (1.0 - lam_a) * credited[j] * taken
     if not c.trace_b:
         actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
         actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)
@@ -244,6 +246,7 @@ def make_params(cfg: LearnerConfig) -> Params:
     w_lo, w_hi = cfg.actor.clamp or (-inf, inf)
     v_lo, v_hi = cfg.critic.clamp or (-inf, inf)
     sel = cfg.selection
+    actor_trace = cfg.credit.actor_trace
     behaviours = (
         np.array(sel.behaviours, dtype=np.float64)
         if sel.behaviours
@@ -279,6 +282,7 @@ def make_params(cfg: LearnerConfig) -> Params:
         start_zero=cfg.critic.start == "zero",
         credit_previous=cfg.credit.state == "previous",
         rule_trace=cfg.credit.rule_trace,
+        actor_trace=cfg.credit.rule_trace if actor_trace is None else actor_trace,
         noise_kind=exploration.NOISE_WIDTHS[cfg.exploration.width],
         noise_scale=cfg.exploration.scale,
         noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,

@@ -95,6 +95,33 @@ def test_rule_trace_carries_credit_to_earlier_rules() -> None:
     np.testing.assert_allclose(learner.state.trace, expected)
 
 
+def test_actor_trace_decays_apart_from_the_critic_s() -> None:
+    """credit.actor_trace: the actor's eligibility decays by its own lambda, the critic's trace
+    by rule_trace; unset, both decay by rule_trace, as before the option existed."""
+    credit = {"state": "previous", "rule_trace": 0.5}
+    rest = {"actor": {"action_credit": "noise"}, "selection": {"kind": "signed"},
+            "exploration": {"width": "constant", "sigma0": 1.0}}  # fmt: skip
+    learners = [GPFRL(small(credit=credit, **rest))] + [
+        GPFRL(small(credit={**credit, "actor_trace": a}, **rest)) for a in (0.5, 0.9)
+    ]
+    M0, M1 = np.array([1.0, E2]), np.array([E2, 1.0])  # the strengths at 0.2 and at 0.4
+    etas = []
+    for learner in learners:
+        learner.reset([0.2])
+        eta0 = float(learner.state.eta[0])
+        learner.step([0.4], r=0.0)
+        etas.append((eta0, float(learner.state.eta[0])))
+        learner.step([0.3], r=-1.0)
+    one, same, apart = learners
+    np.testing.assert_array_equal(one.w, same.w)  # actor_trace = rule_trace: the same learner
+    np.testing.assert_array_equal(one.state.trace, apart.state.trace)  # the critic's trace
+    np.testing.assert_allclose(one.state.trace, 0.5 * 0.5 * M0 + 0.5 * M1)
+    eta0, eta1 = etas[2]
+    np.testing.assert_allclose(apart.state.e[:, 0], 0.9 * (0.1 * M0 * eta0) + 0.1 * M1 * eta1)
+    eta0, eta1 = etas[0]
+    np.testing.assert_allclose(one.state.e[:, 0], 0.5 * (0.5 * M0 * eta0) + 0.5 * M1 * eta1)
+
+
 def test_appendix_b_trace_uses_the_previous_steps_factor() -> None:
     learner = GPFRL(small(actor={"trace": "appendix_b"}))
     learner.reset([0.2])
@@ -483,6 +510,8 @@ _DELETE = object()
         ("selection.behaviours", [[1.0, 1.0]], r"selection\.behaviours: only used by"),
         ("seed", 1.5, r"seed: expected an integer"),
         ("critic.beta", math.nan, r"critic\.beta: must be finite"),
+        ("credit.actor_trace", 1.0, r"credit\.actor_trace: must be in \[0, 1\) or null"),
+        ("credit.actor_trace", "long", r"credit\.actor_trace: expected a number"),
     ],
 )
 def test_configuration_errors_name_the_key(path: str, value: Any, message: str) -> None:
