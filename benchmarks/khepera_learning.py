@@ -34,7 +34,7 @@ Run: ``python -m benchmarks.khepera_learning [--seeds 10] [--minutes 5] [--seed 
 **Held-out evaluation (issue 14).** ``--split tune|eval --characters open cluttered ...`` runs
 generated worlds (:mod:`gpfrl_sim.khepera.worldgen`) instead of the shipped ones: run ``k`` of
 a character is world ``generate(character, S + k)``, learner and simulator seed ``S + k`` and a
-random start pose (``random_start`` with the generator ``default_rng([START_STREAM, S + k])``),
+random start pose (``random_start`` with ``worldgen.start_generator(S + k)``),
 ``S`` the split's first seed unless ``--seed`` says otherwise. The splits (:data:`SPLITS`)
 are kept apart:
 
@@ -78,15 +78,15 @@ from gpfrl_core.learner import GPFRL
 from gpfrl_core.tasks import TaskFile, load_task_file, shipped_task_file
 from gpfrl_sim.khepera import worldgen
 from gpfrl_sim.khepera.robot_sim import KheperaSimParams
-from gpfrl_sim.khepera.world import World, load_world
+from gpfrl_sim.khepera.world import World
 
 PERIOD = GraphSettings().control_period  # s per cycle (one reading, learning step, command)
 DISSERTATION = {"steps_to_learn": 350, "seconds_to_learn": 7.0, "collisions_end_s": 16.0}
 STALL_METRES_PER_MINUTE = 0.5  # a minute with less travel than this is a stall
-#: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
 _AHEAD_45 = {"regions_deg": (0.0, 180.0, 45.0, -45.0)}  # front, back, front-left, front-right
 _FIXED = {"actor": {"prior": [{"input": "front", "mf": 1, "agent": "turn_right", "weight": 1.0,
                                "fixed": True}]}}  # fmt: skip
+#: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "printed": ("khepera_printed", {}, {}),
     "progress": ("khepera_progress", {}, {}),
@@ -99,32 +99,94 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "max45_fixed": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, _FIXED),
     "default": ("khepera_avoidance", {}, {}),
 }  # fmt: skip
+_MAX45 = {"clustering": "max", **_AHEAD_45}
+
+
+def _prior(input_: str, mf: int, agent: str, weight: float, fixed: bool = False) -> dict[str, Any]:
+    return {"input": input_, "mf": mf, "agent": agent, "weight": weight, "fixed": fixed}
+
+
+_FIXED2 = {"actor": {"prior": [_prior("front", 1, "turn_right", 2.0, fixed=True)]}}
+_THREE_MFS = [{"name": n, "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.03},
+                                  {"shape": "centre", "centre": 0.08, "sigma": 0.03},
+                                  {"shape": "right", "centre": 0.2, "sigma": 0.06}]}
+              for n in ("front", "back", "left", "right")]  # fmt: skip
+
+
+def _two_mfs(far: tuple[float, float], near: tuple[float, float]) -> list[dict[str, Any]]:
+    return [{"name": n, "mfs": [{"shape": "left", "centre": far[0], "sigma": far[1]},
+                                {"shape": "right", "centre": near[0], "sigma": near[1]}]}
+            for n in ("front", "back", "left", "right")]  # fmt: skip
+
+
+_EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
+#: Variants measured on the tuning split while the default was chosen and not adopted (the
+#: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
+#: unless named. Same form as :data:`VARIANTS`.
+TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
+    "avg45": ("khepera_progress", _AHEAD_45, {}),
+    "max45_w60": ("khepera_progress", {**_MAX45, "half_width_deg": 60.0}, {}),
+    "max45_w45": ("khepera_progress", {**_MAX45, "half_width_deg": 45.0}, {}),
+    "max45_smooth": ("khepera_progress", {**_MAX45, "smoothing": 0.5}, {}),
+    "max45_3mf": ("khepera_progress", _MAX45, {
+        "inputs": _THREE_MFS, "actor": {"prior": [_prior("front", 2, "turn_right", 1.0)]}}),
+    "max45_priors": ("khepera_progress", _MAX45, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0), _prior("left", 1, "turn_right", 2.0),
+        _prior("right", 1, "turn_left", 2.0), _prior("front", 1, "forward", -2.0)]}}),
+    "max45_arc": ("khepera_progress", _MAX45, {
+        "selection": {"behaviours": [[2.5, 2.5], [-1.0, -0.5], [-1.0, 1.0], [1.0, -1.0]]}}),
+    "max45_noise_credit": ("khepera_progress", _MAX45, {
+        "actor": {"action_credit": "noise"}, "exploration": {"width": "constant", "sigma0": 0.1}}),
+    "max45_clamp2": ("khepera_progress", _MAX45, {"actor": {"clamp": [-2.0, 5.0]}}),
+    "max45_explore03": ("khepera_progress", _MAX45, {"exploration": _EXPLORE03}),
+    "max45_explore06": ("khepera_progress", _MAX45, {"exploration": {**_EXPLORE03,
+                                                                     "sigma0": 0.6}}),
+    "max45_noise02": ("khepera_progress", _MAX45, {
+        "exploration": {"width": "constant", "sigma0": 0.2}}),
+    "fixed2": ("khepera_progress", _MAX45, _FIXED2),
+    "fixed2_explore": ("khepera_progress", _MAX45, {**_FIXED2, "exploration": _EXPLORE03}),
+    "fixed2_smooth": ("khepera_progress", {**_MAX45, "smoothing": 0.5}, _FIXED2),
+    "fixed2_explore_3mf": ("khepera_progress", _MAX45, {
+        "inputs": _THREE_MFS, "exploration": _EXPLORE03,
+        "actor": {"prior": [_prior("front", 2, "turn_right", 2.0, fixed=True)]}}),
+    "fixed2_hold": ("khepera_progress", {**_MAX45, "hold": 0.9}, _FIXED2),
+    "fixed2_hold95": ("khepera_progress", {**_MAX45, "hold": 0.95}, _FIXED2),
+    "fixed2_hold_smooth": ("khepera_progress", {**_MAX45, "hold": 0.9, "smoothing": 0.5},
+                           _FIXED2),
+    "fixed2_hold_t25": ("khepera_progress", {**_MAX45, "hold": 0.9, "threshold": 0.25}, {
+        **_FIXED2, "inputs": _two_mfs((0.03, 0.05), (0.3, 0.1))}),
+    "fixed2_hold_t20": ("khepera_progress", {**_MAX45, "hold": 0.9, "threshold": 0.2}, {
+        **_FIXED2, "inputs": _two_mfs((0.02, 0.04), (0.25, 0.08))}),
+    "default_fwd": ("khepera_avoidance", {"progress_agents": (0,)}, {}),
+    "default_fwd_back": ("khepera_avoidance", {"progress_agents": (0, 1)}, {}),
+    "default_noise03": ("khepera_avoidance", {}, {
+        "exploration": {"width": "constant", "sigma0": 0.3}}),
+    "default_turn_half": ("khepera_avoidance", {}, {
+        "selection": {"behaviours": [[2.5, 2.5], [-1.0, -1.0], [-0.5, 0.5], [0.5, -0.5]]}}),
+}  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
 EVAL_SEEDS = range(1000, 2000)
 SPLITS = {"tune": TUNE_SEEDS, "eval": EVAL_SEEDS}
-START_STREAM = 14  # the start poses' generator: default_rng([START_STREAM, seed])
 
 
 def variant_task_file(name: str) -> TaskFile:
     """The task file of variant ``name`` with its overrides applied."""
-    file, settings, learner = VARIANTS[name]
+    file, settings, learner = {**VARIANTS, **TRIED}[name]
     tf = load_task_file(shipped_task_file(file))
     return dataclasses.replace(tf, learner=tf.learner.replace(**learner),
                                settings=dataclasses.replace(tf.settings, **settings))  # fmt: skip
 
 
 def resolve_world(spec: str) -> World:
-    """A shipped world by name (``arena``) or a generated one, ``character:seed``."""
-    if ":" in spec:
-        character, seed = spec.split(":", 1)
-        return worldgen.generate(character, int(seed))
-    return load_world(spec)
+    """A shipped world by name (``arena``) or a generated one, ``character:seed``
+    (:func:`gpfrl_sim.khepera.worldgen.from_spec`)."""
+    return worldgen.from_spec(spec)
 
 
 def start_pose(world: World, seed: int) -> tuple[float, float, float]:
     """Run ``seed``'s random start pose in ``world``."""
-    return worldgen.random_start(world, np.random.default_rng([START_STREAM, seed]))
+    return worldgen.random_start(world, worldgen.start_generator(seed))
 
 
 def run(variant: str, world: str, seed: int, minutes: float, random_start: bool = False,
@@ -289,7 +351,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     parser.add_argument("--worlds", nargs="+", default=None,
                         help="shipped worlds (arena corridor; not with --split eval)")
-    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS),
+                        choices=[*VARIANTS, *TRIED])  # fmt: skip
     parser.add_argument("--split", choices=list(SPLITS), default=None,
                         help="generated worlds and seeds of the tuning or the evaluation split")
     parser.add_argument("--characters", nargs="+", default=list(worldgen.CHARACTERS),
@@ -300,7 +363,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="the simulator's contact_friction (< 0: stop dead; default 0.3)")
     parser.add_argument("--transfer", action="store_true",
                         help="also run each learned policy frozen in the other characters")
-    parser.add_argument("--transfer-variants", nargs="+", default=None, choices=list(VARIANTS),
+    parser.add_argument("--transfer-variants", nargs="+", default=None,
+                        choices=[*VARIANTS, *TRIED],
                         help="variants whose policies --transfer runs frozen (all of --variants)")
     parser.add_argument("--transfer-runs", type=int, default=None,
                         help="learned policies per variant and character to transfer (all)")
@@ -348,7 +412,7 @@ def main_split(args: Any, seeds: range) -> int:
               "random_start": True, "contact_friction": args.friction, "transfer": args.transfer,
               "transfer_variants": args.transfer_variants, "transfer_runs": args.transfer_runs,
               "control_period_s": PERIOD, "out": args.out, "tune_seeds": [0, 99],
-              "eval_seeds": [1000, 1999], "start_stream": START_STREAM}  # fmt: skip
+              "eval_seeds": [1000, 1999], "start_stream": worldgen.START_STREAM}  # fmt: skip
     common.announce("khepera_learning", params)
     t0 = time.perf_counter()
     policies = args.out / "policies"

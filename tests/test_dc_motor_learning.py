@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from benchmarks import dc_motor as dc_motor_bench
-from benchmarks import dc_motor_loop
 from gpfrl_sim.plants.dc_motor import DCMotor, DCMotorParams
+from tests.dc_motor_short import MAX_TRIALS, REFS, compiled_short_schedule
 
 
 def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
@@ -18,23 +18,10 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
     from gpfrl_core.runner import Runner
     from gpfrl_core.tasks import DCMotorObservation, DCMotorTracking
 
-    bench, task = dc_motor_bench, dc_motor_loop
-    refs = np.array([90.0, -90.0, 90.0])
-    plant = DCMotorParams()
     # a stricter ITAE and short segments: failures, retries and reference changes in 0.3 s
-    bench.VARIANTS["_short"] = ("test", "dc_motor_printed",
-                                {"actor": {"prior": list(bench.PRIOR_SIGN)}},
-                                {"itae_div": 40.0, "segment": 0.1})  # fmt: skip
-    try:
-        compiled, settings, b = bench.make_learner("_short", 3)
-        records = np.zeros((3, len(task.SEG_COLUMNS)))
-        trials_at = np.zeros(3, dtype=np.int64)
-        used = task.run_schedule(compiled.params, compiled.state, compiled.rng, plant,
-                                 settings.params(), b, 10, np.radians(refs), 20, records,
-                                 trials_at, np.zeros((1, 4)), 0)  # fmt: skip
-        learner, settings, b = bench.make_learner("_short", 3)
-    finally:
-        del bench.VARIANTS["_short"]
+    short = compiled_short_schedule()
+    compiled, learner, settings, b = short.compiled, short.learner, short.settings, short.schedule
+    used, trials_at, refs, plant = short.trials, short.trials_at, REFS, DCMotorParams()
     runner = Runner(DCMotorTracking(settings), learner, plant_resets=True)
     motor = DCMotor(plant)
     motor.reset()
@@ -45,7 +32,7 @@ def test_the_benchmark_loop_takes_the_learning_node_s_steps() -> None:
         step = runner.step(DCMotorObservation(t, theta, omega, math.radians(refs[i])))
         k += 1
         if step.command is None:  # a failure: the benchmark resets the plant, a new trial
-            if trials >= 20:
+            if trials >= MAX_TRIALS:
                 break
             trials, k = trials + 1, 0
             motor.reset()

@@ -75,9 +75,7 @@ def test_random_starts_are_the_benchmark_s_for_the_same_seed() -> None:
 
     import gpfrl_gym  # noqa: F401
     from benchmarks import khepera_learning as bench
-    from gpfrl_gym.khepera import START_STREAM
 
-    assert START_STREAM == bench.START_STREAM
     env = gymnasium.make("gpfrl/KheperaIR-v0", world="narrow:7", random_start=True).unwrapped
     world = bench.resolve_world("narrow:7")
     for seed in (1000, 1001):
@@ -151,27 +149,14 @@ def test_gpfrl_through_the_dc_motor_env_takes_the_benchmark_s_steps() -> None:
     import gymnasium
 
     import gpfrl_gym  # noqa: F401
-    from benchmarks import dc_motor as bench
-    from benchmarks import dc_motor_loop
     from gpfrl_core.runner import Runner
     from gpfrl_core.tasks import DCMotorObservation, DCMotorTracking
-    from gpfrl_sim.plants.dc_motor import DCMotorParams
+    from tests.dc_motor_short import MAX_TRIALS, REFS, compiled_short_schedule
 
-    refs = np.array([90.0, -90.0, 90.0])
-    bench.VARIANTS["_gym"] = ("test", "dc_motor_printed",
-                              {"actor": {"prior": list(bench.PRIOR_SIGN)}},
-                              {"itae_div": 40.0, "segment": 0.1})  # fmt: skip
-    try:
-        compiled, settings, b = bench.make_learner("_gym", 3)
-        records = np.zeros((3, len(dc_motor_loop.SEG_COLUMNS)))
-        trials_at = np.zeros(3, dtype=np.int64)
-        used = dc_motor_loop.run_schedule(
-            compiled.params, compiled.state, compiled.rng, DCMotorParams(), settings.params(),
-            b, 10, np.radians(refs), 20, records, trials_at, np.zeros((1, 4)), 0)  # fmt: skip
-        learner, settings, b = bench.make_learner("_gym", 3)
-    finally:
-        del bench.VARIANTS["_gym"]
-    env = gymnasium.make("gpfrl/DCMotor-v0", segments=3, segment=b.segment,
+    short = compiled_short_schedule()
+    compiled, learner, settings, b = short.compiled, short.learner, short.settings, short.schedule
+    used, trials_at = short.trials, short.trials_at
+    env = gymnasium.make("gpfrl/DCMotor-v0", segments=REFS.size, segment=b.segment,
                          task="dc_motor_printed", task_settings={"itae_div": 40.0})  # fmt: skip
     assert env.unwrapped.settings == settings
     runner = Runner(DCMotorTracking(settings), learner, plant_resets=True)
@@ -187,7 +172,7 @@ def test_gpfrl_through_the_dc_motor_env_takes_the_benchmark_s_steps() -> None:
         step = runner.step(seen(obs, info))
         assert reward == step.reward and terminated == (step.command is None)
         if terminated:  # the failing segment again, from rest, in a new trial
-            if trials >= 20:
+            if trials >= MAX_TRIALS:
                 break
             trials += 1
             obs, info = env.reset(options={"segment": info["segment"]})

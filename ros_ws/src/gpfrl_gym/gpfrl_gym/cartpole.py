@@ -51,8 +51,7 @@ class CartPoleEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
                  theta_limit_deg: float = cartpole_limits.THETA_LIMIT_DEG,
                  spread: float = 0.0, max_steps: int = 10_000,
                  render_mode: str | None = None) -> None:  # fmt: skip
-        if render_mode is not None:
-            raise opt.refuse(ENV_ID, "render_mode", f"no render modes, got {render_mode!r}")
+        opt.no_render(ENV_ID, render_mode)
         force_max = opt.number(ENV_ID, "force_max", force_max, above=0.0)
         x_limit = opt.number(ENV_ID, "x_limit", x_limit, above=0.0)
         theta_limit_deg = opt.number(ENV_ID, "theta_limit_deg", theta_limit_deg, above=0.0,
@@ -89,9 +88,7 @@ class CartPoleEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         """One Euler step of tau s under the force ``action`` [N]."""
         if self._steps is None or self._over:
             raise RuntimeError(f"{ENV_ID}: call reset() before step() (after a failure too)")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (1,) or not np.isfinite(a[0]):
-            raise ValueError(f"{ENV_ID}: an action is 1 finite force (N), got {action!r}")
+        a = opt.action(ENV_ID, action, 1, "force (N)")
         force = self.task.force(a)
         state, _ = self.plant.step(force)
         terminated = self.task.failed(state)

@@ -101,8 +101,7 @@ class DCMotorEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
                  iae_weight: float = 0.0, task: str = "dc_motor",
                  task_settings: Mapping[str, Any] | None = None,
                  render_mode: str | None = None) -> None:  # fmt: skip
-        if render_mode is not None:
-            raise opt.refuse(ENV_ID, "render_mode", f"no render modes, got {render_mode!r}")
+        opt.no_render(ENV_ID, render_mode)
         self.segments = opt.integer(ENV_ID, "segments", segments, 1)
         segment = opt.number(ENV_ID, "segment", segment, above=0.0)
         self.amplitude = opt.number(ENV_ID, "amplitude", amplitude, above=0.0,
@@ -180,9 +179,7 @@ class DCMotorEnv(gymnasium.Env[NDArray[np.float64], NDArray[np.float64]]):
         """One controller sample under the voltage ``action`` [V]."""
         if self._sample is None or self._over:
             raise RuntimeError(f"{ENV_ID}: call reset() before step() (after a failure too)")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (1,) or not np.isfinite(a[0]):
-            raise ValueError(f"{ENV_ID}: an action is 1 finite voltage (V), got {action!r}")
+        a = opt.action(ENV_ID, action, 1, "voltage (V)")
         voltage = self.task.voltage(a)
         self.plant.step(voltage)
         self._sample += 1

@@ -24,9 +24,10 @@ truncated after ``max_steps`` steps (1200: one simulated minute).
 Seeding: ``reset(seed=s)`` gives the simulator's sensor noise the generator
 ``default_rng(s)``, as ``KheperaSim(world, seed=s)`` and the demo's graph for seed ``s`` have it
 (an episode from the world's start with the graph's commands reads what the graph reads), and
-the random start poses ``default_rng([START_STREAM, s])``, as ``benchmarks.khepera_learning``
-draws run ``s``'s start. A ``reset()`` without a seed goes on with both generators; the first
-reset without any seed draws one from the environment's ``np_random``.
+the random start poses :func:`gpfrl_sim.khepera.worldgen.start_generator` (s), as
+``benchmarks.khepera_learning`` draws run ``s``'s start. A ``reset()`` without a seed goes on
+with both generators; the first reset without any seed draws one from the environment's
+``np_random``.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from numpy.typing import NDArray
 from gpfrl_gym import options as opt
 from gpfrl_sim.khepera import worldgen
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
-from gpfrl_sim.khepera.world import World, WorldError, load_world
+from gpfrl_sim.khepera.world import World, WorldError
 from khepera3.robot import (
     IR_FULL_SCALE,
     RING,
@@ -67,32 +68,20 @@ SIM_STEP = 0.02
 FIRMWARE_VERSION = 2
 #: Firmware speed units per m/s of that firmware (144.01 per mm/s).
 UNITS_PER_M_S = speed_factor_for_firmware(FIRMWARE_VERSION)
-#: The start poses' generator is default_rng([START_STREAM, seed]) (benchmarks.khepera_learning's).
-START_STREAM = 14
 N_RING = len(RING)
 
 
 def resolve_world(spec: str | Path | World) -> World:
     """The world of option ``world``: a World, a shipped world's name (``arena``), a YAML path,
-    or a generated world ``character:seed`` (``cluttered:3``, :func:`worldgen.generate`).
+    or a generated world ``character:seed`` (``cluttered:3``, :func:`worldgen.from_spec`).
     :class:`~gpfrl_gym.options.OptionError` naming the option when there is none such."""
     if isinstance(spec, World):
         return spec
     if not isinstance(spec, str | Path):
         raise opt.refuse(ENV_ID, "world", f"must be a world name, a path or 'character:seed', "
                          f"got {spec!r}")  # fmt: skip
-    text = str(spec)
     try:
-        if ":" in text and "/" not in text:
-            character, _, seed = text.partition(":")
-            if character not in worldgen.CHARACTERS:
-                raise opt.refuse(ENV_ID, "world", f"{text!r}: no world character {character!r} "
-                                 f"(one of {', '.join(worldgen.CHARACTERS)})")  # fmt: skip
-            if not seed.isdigit():
-                raise opt.refuse(ENV_ID, "world", f"{text!r}: the seed of a generated world is "
-                                 f"an integer >= 0, got {seed!r}")  # fmt: skip
-            return worldgen.generate(character, int(seed))
-        return load_world(text)
+        return worldgen.from_spec(str(spec))
     except WorldError as error:
         raise opt.refuse(ENV_ID, "world", str(error)) from None
 
@@ -117,8 +106,7 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
                  max_steps: int = 1200, wheel_speeds: bool = False,
                  max_wheel_speed: float = TOP_WHEEL_SPEED, progress: float = 1.0,
                  collision: float = 1.0, render_mode: str | None = None) -> None:  # fmt: skip
-        if render_mode is not None:
-            raise opt.refuse(ENV_ID, "render_mode", f"no render modes, got {render_mode!r}")
+        opt.no_render(ENV_ID, render_mode)
         self.random_start = opt.flag(ENV_ID, "random_start", random_start)
         self.max_steps = opt.integer(ENV_ID, "max_steps", max_steps, 1)
         self.wheel_speeds = opt.flag(ENV_ID, "wheel_speeds", wheel_speeds)
@@ -146,24 +134,21 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     # --- the graph's cycle ---------------------------------------------------------------
 
-    def _cycle(self) -> NDArray[np.float32]:
-        """One ``N`` (advance one control period, then sense) and ``E``: the observation."""
+    def _cycle(self) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+        """One ``N`` (advance one control period, then sense) and ``E``: the observation and
+        the measured wheel speeds [left, right] (m/s)."""
         sim = self.sim
         sim.advance(CONTROL_PERIOD, SIM_STEP)
         proximity = ir_proximity(sim.sense(), IR_FULL_SCALE)[:N_RING]
+        measured = np.array([units_to_speed(u, UNITS_PER_M_S) for u in sim.wheel_speeds()])
         if not self.wheel_speeds:
-            return proximity
-        left, right = sim.wheel_speeds()
-        speeds = np.array([units_to_speed(left, UNITS_PER_M_S),
-                           units_to_speed(right, UNITS_PER_M_S)])  # fmt: skip
+            return proximity, measured
         limit = float(self.observation_space.high[-1])
-        return np.concatenate([proximity, np.clip(speeds, -limit, limit).astype(np.float32)])
+        speeds = np.clip(measured, -limit, limit).astype(np.float32)
+        return np.concatenate([proximity, speeds]), measured
 
-    def _measured(self) -> tuple[float, float]:
-        left, right = self.sim.wheel_speeds()
-        return units_to_speed(left, UNITS_PER_M_S), units_to_speed(right, UNITS_PER_M_S)
-
-    def _info(self, new_collisions: int, command: tuple[float, float]) -> dict[str, Any]:
+    def _info(self, new_collisions: int, command: tuple[float, float],
+              measured: NDArray[np.float64]) -> dict[str, Any]:  # fmt: skip
         sim = self.sim
         return {
             "time": sim.time,  # s of simulated time
@@ -173,7 +158,7 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
             "in_contact": sim.in_contact,
             "distance": self._distance,  # m travelled since the reset
             "command": np.array(command),  # m/s sent to the wheels (whole firmware units)
-            "measured": np.array(self._measured()),  # m/s the wheels report (E)
+            "measured": measured,  # m/s the wheels report (E)
         }
 
     # --- gymnasium -----------------------------------------------------------------------
@@ -189,7 +174,7 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
             seed = int(self.np_random.integers(2**62))
         if seed is not None:
             self._noise = np.random.default_rng(seed)
-            self._starts = np.random.default_rng([START_STREAM, seed])
+            self._starts = worldgen.start_generator(seed)
         assert self._noise is not None and self._starts is not None
         self.sim.rng = self._noise
         if "start" in chosen:
@@ -206,7 +191,8 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise opt.OptionError(f"{ENV_ID}: reset option 'start': {error}") from None
         self._steps = 0
         self._distance = 0.0
-        return self._cycle(), self._info(0, (0.0, 0.0))
+        obs, measured = self._cycle()
+        return obs, self._info(0, (0.0, 0.0), measured)
 
     def _start_option(self, start: Any) -> tuple[float, float, float]:
         try:
@@ -222,24 +208,20 @@ class KheperaIREnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         """One control period under the wheel speeds ``action`` [left, right] (m/s)."""
         if self._steps is None:
             raise RuntimeError(f"{ENV_ID}: call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"{ENV_ID}: an action is 2 finite wheel speeds (m/s), got {action!r}")
+        a = opt.action(ENV_ID, action, 2, "wheel speeds (m/s)")
         left, right = limit_wheels(float(a[0]), float(a[1]), self.max_wheel_speed)
         units = speed_to_units(left, UNITS_PER_M_S), speed_to_units(right, UNITS_PER_M_S)
         sim = self.sim
         sim.set_speeds(*units)
         before, x0, y0 = sim.collisions, float(sim.pose[0]), float(sim.pose[1])
-        obs = self._cycle()
+        obs, measured = self._cycle()
         new = sim.collisions - before
         self._distance += math.hypot(float(sim.pose[0]) - x0, float(sim.pose[1]) - y0)
-        measured_left, measured_right = self._measured()
-        reward = self.progress * 0.5 * (measured_left + measured_right) - self.collision * new
+        reward = self.progress * 0.5 * (measured[0] + measured[1]) - self.collision * new
         self._steps += 1
         truncated = self._steps >= self.max_steps
         command = (units_to_speed(units[0], UNITS_PER_M_S), units_to_speed(units[1], UNITS_PER_M_S))
-        return obs, float(reward), False, truncated, self._info(new, command)
+        return obs, float(reward), False, truncated, self._info(new, command, measured)
 
 
-__all__ = ["CONTROL_PERIOD", "ENV_ID", "SIM_STEP", "START_STREAM", "KheperaIREnv",
-           "resolve_world"]  # fmt: skip
+__all__ = ["CONTROL_PERIOD", "ENV_ID", "SIM_STEP", "KheperaIREnv", "resolve_world"]

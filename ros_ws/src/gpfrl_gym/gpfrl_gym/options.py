@@ -7,6 +7,9 @@ import math
 from numbers import Integral, Real
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 
 class OptionError(ValueError):
     """An option an environment cannot use; the message names the option."""
@@ -73,3 +76,18 @@ def reset_options(env: str, options: dict[str, Any] | None, known: tuple[str, ..
         names = ", ".join(known) or "none"
         raise OptionError(f"{env}: reset option {unknown[0]!r}: unknown (known: {names})")
     return options
+
+
+def no_render(env: str, render_mode: Any) -> None:
+    """The environments draw nothing: any ``render_mode`` but None is refused."""
+    if render_mode is not None:
+        raise _fail(env, "render_mode", f"no render modes, got {render_mode!r}")
+
+
+def action(env: str, value: Any, size: int, what: str) -> NDArray[np.float64]:
+    """An action of ``step``: ``size`` finite numbers (``what``: their meaning and unit, for
+    the message), flattened to float64; ValueError otherwise."""
+    a = np.asarray(value, dtype=np.float64).reshape(-1)
+    if a.shape != (size,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{env}: an action is {size} finite {what}, got {value!r}")
+    return a

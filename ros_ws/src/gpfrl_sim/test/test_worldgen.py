@@ -120,3 +120,16 @@ def test_bad_requests_are_refused() -> None:
         worldgen.generate("maze", 0)
     with pytest.raises(WorldError, match="seed must be >= 0"):
         worldgen.generate("open", -1)
+
+
+def test_a_world_spec_names_a_generated_or_a_shipped_world() -> None:
+    spec, generated = worldgen.from_spec("cluttered:3"), worldgen.generate("cluttered", 3)
+    assert spec.name == generated.name
+    np.testing.assert_array_equal(spec.segments, generated.segments)
+    assert worldgen.from_spec("arena").name == "arena"
+    for bad, why in (("rooms:3", "no world character 'rooms'"), ("open:-1", "integer >= 0"),
+                     ("open:x", "integer >= 0"), ("nowhere", "nowhere")):  # fmt: skip
+        with pytest.raises(WorldError, match=why):
+            worldgen.from_spec(bad)
+    a, b = worldgen.start_generator(1000), worldgen.start_generator(1000)
+    assert a.random() == b.random() != worldgen.start_generator(1001).random()

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS
-from gpfrl_sim.khepera.world import World, WorldError, world_from_dict
+from gpfrl_sim.khepera.world import World, WorldError, load_world, world_from_dict
 
 #: The characters :func:`generate` knows, in a fixed order (its index seeds the generator).
 CHARACTERS = ("open", "cluttered", "narrow", "dead_ends", "concave")
@@ -467,5 +467,32 @@ def generate(character: str, seed: int) -> World:
                            source=f"worldgen:{character}:{seed}")  # fmt: skip
 
 
-__all__ = ["CHARACTERS", "START_MARGIN", "FreeSpace", "feasible", "free_space", "generate",
-           "random_start", "world_dict", "world_name"]  # fmt: skip
+def from_spec(spec: str) -> World:
+    """A world by its spec: ``character:seed`` for a generated one (``cluttered:3``), else a
+    shipped world's name or a world file (:func:`~gpfrl_sim.khepera.world.load_world`);
+    WorldError naming the spec when there is none such."""
+    if ":" in spec and "/" not in spec:
+        character, _, seed = spec.partition(":")
+        if character not in CHARACTERS:
+            raise WorldError(f"{spec!r}: no world character {character!r} "
+                             f"(one of {', '.join(CHARACTERS)})")  # fmt: skip
+        if not seed.isdigit():
+            raise WorldError(f"{spec!r}: the seed of a generated world is an integer >= 0, "
+                             f"got {seed!r}")  # fmt: skip
+        return generate(character, int(seed))
+    return load_world(spec)
+
+
+#: Run ``seed``'s random start poses are drawn from ``default_rng([START_STREAM, seed])``
+#: (the benchmark's held-out runs and the gymnasium environment's episodes alike).
+START_STREAM = 14
+
+
+def start_generator(seed: int) -> np.random.Generator:
+    """The generator of run ``seed``'s random start poses (for :func:`random_start`)."""
+    return np.random.default_rng([START_STREAM, seed])
+
+
+__all__ = ["CHARACTERS", "START_MARGIN", "START_STREAM", "FreeSpace", "feasible", "free_space",
+           "from_spec", "generate", "random_start", "start_generator", "world_dict",
+           "world_name"]  # fmt: skip
