@@ -86,8 +86,10 @@ def no_render(env: str, render_mode: Any) -> None:
 
 def action(env: str, value: Any, size: int, what: str) -> NDArray[np.float64]:
     """An action of ``step``: ``size`` finite numbers (``what``: their meaning and unit, for
-    the message), flattened to float64; ValueError otherwise."""
-    a = np.asarray(value, dtype=np.float64).reshape(-1)
+    the message) as float64, one number also given bare or nested; ValueError otherwise."""
+    a = np.asarray(value, dtype=np.float64)
+    if size == 1:
+        a = a.reshape(-1)
     if a.shape != (size,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{env}: an action is {size} finite {what}, got {value!r}")
     return a
