@@ -17,11 +17,12 @@ path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
   the wheels report under a quarter of the commanded speed);
 * ``explore``: ``progress`` with stochastic exploration where the critic's prediction falls
   below a baseline (``exploration: predicted_failure``, ``sigma0`` 0.2, ``baseline`` 0.05);
-* ``max``, ``max45``, ``max45_fixed``: issue 14's steps from ``progress``: regions as the
-  weighted maximum of their sensors (``clustering: max``), then ahead, behind and 45 degrees to
-  each side, then the declared turn-right prior held fixed;
-* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``max45_fixed`` with the
-  regions' peak hold (``hold: 0.9``), learner ``learners/khepera_reflex.yaml``.
+* ``max``, ``max45``, ``max45_fixed``, ``max45_hold``: issue 14's steps from ``progress``:
+  regions as the weighted maximum of their sensors (``clustering: max``), then ahead, behind
+  and 45 degrees to each side, then the declared turn-right prior held fixed, then the
+  regions' peak hold (``hold: 0.9``, learner ``learners/khepera_reflex.yaml``);
+* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``max45_hold`` with the
+  circling term (``circling: 4``: a turn kept up for seconds costs the agent of that side).
 
 Reported per run: collisions per minute, the step and time of the last collision (learned when
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
@@ -97,6 +98,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "max": ("khepera_progress", {"clustering": "max"}, {}),
     "max45": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, {}),
     "max45_fixed": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, _FIXED),
+    "max45_hold": ("khepera_avoidance", {"circling": 0.0}, {}),
     "default": ("khepera_avoidance", {}, {}),
 }  # fmt: skip
 _MAX45 = {"clustering": "max", **_AHEAD_45}
@@ -157,12 +159,25 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
         **_FIXED2, "inputs": _two_mfs((0.03, 0.05), (0.3, 0.1))}),
     "fixed2_hold_t20": ("khepera_progress", {**_MAX45, "hold": 0.9, "threshold": 0.2}, {
         **_FIXED2, "inputs": _two_mfs((0.02, 0.04), (0.25, 0.08))}),
-    "default_fwd": ("khepera_avoidance", {"progress_agents": (0,)}, {}),
-    "default_fwd_back": ("khepera_avoidance", {"progress_agents": (0, 1)}, {}),
-    "default_noise03": ("khepera_avoidance", {}, {
+    # built on `max45_hold` (the default before the circling term)
+    "default_fwd": ("khepera_avoidance", {"circling": 0.0, "progress_agents": (0,)}, {}),
+    "default_fwd_back": ("khepera_avoidance", {"circling": 0.0, "progress_agents": (0, 1)}, {}),
+    "default_noise03": ("khepera_avoidance", {"circling": 0.0}, {
         "exploration": {"width": "constant", "sigma0": 0.3}}),
-    "default_turn_half": ("khepera_avoidance", {}, {
+    "default_turn_half": ("khepera_avoidance", {"circling": 0.0}, {
         "selection": {"behaviours": [[2.5, 2.5], [-1.0, -1.0], [-0.5, 0.5], [0.5, -0.5]]}}),
+    # the circling term's weight and average (the default: 4, 0.99)
+    "default_circ05": ("khepera_avoidance", {"circling": 0.5}, {}),
+    "default_circ1": ("khepera_avoidance", {"circling": 1.0}, {}),
+    "default_circ2": ("khepera_avoidance", {"circling": 2.0}, {}),
+    "default_circ3": ("khepera_avoidance", {"circling": 3.0}, {}),
+    "default_circ6": ("khepera_avoidance", {"circling": 6.0}, {}),
+    "default_circ8": ("khepera_avoidance", {"circling": 8.0}, {}),
+    "default_circ2_d98": ("khepera_avoidance", {"circling": 2.0, "circling_decay": 0.98}, {}),
+    "default_circ2_d995": ("khepera_avoidance", {"circling": 2.0, "circling_decay": 0.995}, {}),
+    "default_d98": ("khepera_avoidance", {"circling_decay": 0.98}, {}),
+    "default_d995": ("khepera_avoidance", {"circling_decay": 0.995}, {}),
+    "default_no_back": ("khepera_avoidance", {"progress_agents": (0, 2, 3)}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

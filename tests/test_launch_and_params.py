@@ -225,10 +225,20 @@ def _remote_parameters(client_node: Any, node: str) -> dict[str, Any]:
     from rclpy.parameter import parameter_value_to_python
 
     def call(kind: Any, service: str, request: Any) -> Any:
+        # The service can see the request before its reply writer has matched this client's
+        # reader (Fast DDS then drops the reply: "failed to send response (timeout)" in the
+        # node's log), so an unanswered request is sent again, up to four times.
         client = client_node.create_client(kind, f"{node}/{service}")
         assert client.wait_for_service(timeout_sec=15.0), f"no {node}/{service}"
-        future = client.call_async(request)
-        wait_for(future.done, timeout=10.0, what=f"{node}/{service}")
+        for attempt in range(4):
+            future = client.call_async(request)
+            try:
+                wait_for(future.done, timeout=5.0, what=f"{node}/{service}")
+                break
+            except AssertionError:
+                client.remove_pending_request(future)
+                if attempt == 3:
+                    raise
         client_node.destroy_client(client)
         return future.result()
 

@@ -103,6 +103,15 @@ class KheperaTaskConfig:
     progress: float = 0.0
     #: Subtracted per step: turning x |left - right| / (2 max), against spinning in place.
     turning: float = 0.0
+    #: Subtracted per step from the agent of the region on the side the robot keeps turning
+    #: toward (the region nearest 90 degrees left or right): circling x |T|, T the exponential
+    #: average (factor circling_decay per step) of the signed turn (right - left) / (2 max) of
+    #: the wheel speeds (positive to the left). A turn away from an obstacle is brief and
+    #: costs little; circling in small loops (the same turn for many seconds) costs its
+    #: turning agent. 0: off.
+    circling: float = 0.0
+    #: The average's factor per step: 0.99 remembers about 100 steps (5 s at 20 Hz).
+    circling_decay: float = 0.99
     #: The agents (indices) that receive the progress and turning terms; empty: every agent.
     progress_agents: tuple[int, ...] = ()
     #: measured: the progress terms use the wheel speeds the robot reports (the driver's
@@ -148,7 +157,9 @@ class KheperaTaskConfig:
         if not 0.0 < self.half_width_deg <= 180.0:
             raise ConfigError(f"{path}.half_width_deg: must be in (0, 180], "
                               f"got {self.half_width_deg}")  # fmt: skip
-        for name in ("smoothing", "hold"):
+        if not self.circling >= 0.0:
+            raise ConfigError(f"{path}.circling: must be >= 0, got {self.circling}")
+        for name in ("smoothing", "hold", "circling_decay"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ConfigError(f"{path}.{name}: must be in [0, 1), got {getattr(self, name)}")
         if self.stall < 0.0 or not 0.0 < self.stall_ratio < 1.0:
@@ -180,6 +191,9 @@ class KheperaAvoidance:
         to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
         self._front = int(np.argmax(np.cos(to)))
         self._back = int(np.argmin(np.cos(to)))
+        self._left = int(np.argmax(np.sin(to)))  # the regions nearest 90 degrees to each side
+        self._right = int(np.argmin(np.sin(to)))
+        self._turn = 0.0  # the circling term's average turn
         self._last_wheels = np.zeros(2)
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
@@ -207,7 +221,7 @@ class KheperaAvoidance:
 
     def reward(self, regions: NDArray[np.float64]) -> NDArray[np.float64]:
         """Section 6.2.2.1's -1 per colliding region (or shared), plus the progress terms for
-        the last wheel speeds (measured or commanded) and the stall penalty."""
+        the last wheel speeds (measured or commanded), the circling term and the stall penalty."""
         hit = regions >= self.cfg.threshold
         r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
@@ -220,6 +234,11 @@ class KheperaAvoidance:
             r[list(self.cfg.progress_agents)] += bonus
         else:
             r += bonus
+        if self.cfg.circling > 0.0:
+            d = self.cfg.circling_decay
+            self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
+            side = self._left if self._turn > 0.0 else self._right
+            r[side] -= self.cfg.circling * abs(self._turn)
         if self.cfg.stall > 0.0 and self._measured is not None:
             commanded = (self._last_wheels[0] + self._last_wheels[1]) / 2.0
             made = (self._measured[0] + self._measured[1]) / 2.0

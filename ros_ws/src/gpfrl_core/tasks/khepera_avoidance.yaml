@@ -11,7 +11,10 @@
 #   side punishes the agent turning toward it;
 # - hold: 0.9 -- a region keeps max(new, 0.9 x previous): an obstacle that slips between two
 #   sensors' cones as the robot closes in stays seen for about half a second;
-# - the learner learners/khepera_reflex.yaml: the declared turn-right prior held fixed.
+# - the learner learners/khepera_reflex.yaml: the declared turn-right prior held fixed;
+# - circling: 4 -- a turn kept up for seconds (the wheel speeds' signed turn averaged over
+#   about 5 s) costs the agent of the side turned toward: small loops between a few obstacles
+#   no longer pay their progress reward.
 # tasks/khepera_printed.yaml is appendix D as printed.
 task: khepera_avoidance
 learner: khepera_reflex
@@ -22,5 +25,6 @@ settings:
   threshold: 0.15              # a region at or above it is a collision (-1 for its agent)
   reward: per_region           # appendix D
   progress: 0.2                # + 0.2 x forward speed / max per step: travelling pays
+  circling: 4.0                # - 4 x |averaged turn| for the agent of the side turned to
   max_wheel_speed: 0.0833      # m/s: appendix D's 12000 firmware units
   output_scale: 12000.0        # appendix D's gain: wheels = u / 12000 * max_wheel_speed

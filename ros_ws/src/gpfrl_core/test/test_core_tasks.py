@@ -152,6 +152,34 @@ def test_a_stall_penalises_the_agent_of_the_region_driven_toward() -> None:
         KheperaAvoidance(KheperaTaskConfig(stall=1.0, stall_ratio=1.5)).cfg.check("settings", 4)
 
 
+def test_circling_costs_the_agent_of_the_side_the_robot_keeps_turning_to() -> None:
+    cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.9, max_wheel_speed=0.1,
+                            output_scale=1.0, regions_deg=(0.0, 180.0, 45.0, -45.0))  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    task.wheel_speeds([0.08, 0.02])  # commanded: a right turn
+    task.measured_wheels([0.08, 0.02])  # turn (0.02 - 0.08) / 0.2 = -0.3: to the right
+    first = task.reward(np.zeros(4))
+    np.testing.assert_allclose(first, [0.0, 0.0, 0.0, -0.1 * 0.3])  # front_right's agent
+    for _ in range(60):  # kept up, the average reaches the turn itself
+        last = task.reward(np.zeros(4))
+    np.testing.assert_allclose(last, [0.0, 0.0, 0.0, -0.3], atol=1e-3)
+    task.measured_wheels([0.02, 0.08])  # a turn to the left pays first for the right's average
+    assert task.reward(np.zeros(4))[3] < 0.0
+    for _ in range(60):
+        last = task.reward(np.zeros(4))
+    np.testing.assert_allclose(last, [0.0, 0.0, -0.3, 0.0], atol=1e-3)  # front_left's agent
+    task.measured_wheels([0.05, 0.05])  # straight: the cost fades
+    for _ in range(60):
+        last = task.reward(np.zeros(4))
+    np.testing.assert_allclose(last, 0.0, atol=1e-3)
+    off = KheperaAvoidance(dataclasses.replace(cfg, circling=0.0))
+    off.measured_wheels([0.08, 0.02])
+    np.testing.assert_array_equal(off.reward(np.zeros(4)), [0, 0, 0, 0])
+    for bad in ({"circling": -1.0}, {"circling_decay": 1.0}):
+        with pytest.raises(Exception, match=next(iter(bad))):
+            dataclasses.replace(cfg, **bad).check("settings", 4)
+
+
 def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     task = KheperaAvoidance(KheperaTaskConfig(max_wheel_speed=0.0833, output_scale=12000.0))
     np.testing.assert_allclose(task.wheel_speeds([6000.0, -6000.0]), [0.04165, -0.04165])
@@ -309,7 +337,10 @@ def test_a_zeroed_command_is_what_the_task_notes() -> None:
     step = runner.step(KheperaObservation(np.zeros(11)))
     assert step.diverged and np.all(step.command == 0.0)
     runner.learner.state.w[:] = 0.0  # (say) a policy restored: the next reward is finite
-    assert np.all(runner.step(KheperaObservation(np.zeros(11))).reward == 0.0)
+    reward = runner.step(KheperaObservation(np.zeros(11))).reward
+    # no progress for the zeros; the circling term's average still holds a trace of the first
+    # command's slight turn
+    np.testing.assert_allclose(reward, 0.0, atol=1e-3)
 
 
 @pytest.mark.parametrize(
