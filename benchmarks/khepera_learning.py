@@ -179,6 +179,30 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_d995": ("khepera_avoidance", {"circling_decay": 0.995}, {}),
     "default_no_back": ("khepera_avoidance", {"progress_agents": (0, 2, 3)}, {}),
 }  # fmt: skip
+#: The default's four region inputs and the averaged turn (task ``turn_input``): sustained
+#: right turn (negative), straight, sustained left turn.
+_TURN_INPUTS = [
+    *[{"name": n, "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.04},
+                          {"shape": "right", "centre": 0.2, "sigma": 0.08}]}
+      for n in ("front", "back", "front_left", "front_right")],
+    {"name": "turn", "mfs": [{"shape": "left", "centre": -0.2, "sigma": 0.1},
+                             {"shape": "centre", "centre": 0.0, "sigma": 0.1},
+                             {"shape": "right", "centre": 0.2, "sigma": 0.1}]},
+]  # fmt: skip
+TRIED.update({
+    "turn_input": ("khepera_avoidance", {"turn_input": True}, {"inputs": _TURN_INPUTS}),
+    "turn_input_c8": ("khepera_avoidance", {"turn_input": True, "circling": 8.0},
+                      {"inputs": _TURN_INPUTS}),
+    "turn_input_prior": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
+        "inputs": _TURN_INPUTS, "actor": {"prior": [
+            _prior("front", 1, "turn_right", 1.0, fixed=True),
+            _prior("turn", 0, "turn_right", -2.0), _prior("turn", 2, "turn_left", -2.0)]}}),
+    "turn_input_prior_fixed": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
+        "inputs": _TURN_INPUTS, "actor": {"prior": [
+            _prior("front", 1, "turn_right", 1.0, fixed=True),
+            _prior("turn", 0, "turn_right", -2.0, fixed=True),
+            _prior("turn", 2, "turn_left", -2.0, fixed=True)]}}),
+})  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
 EVAL_SEEDS = range(1000, 2000)

@@ -112,6 +112,10 @@ class KheperaTaskConfig:
     circling: float = 0.0
     #: The average's factor per step: 0.99 remembers about 100 steps (5 s at 20 Hz).
     circling_decay: float = 0.99
+    #: The averaged turn T (above, with circling_decay) is also the learner's last input,
+    #: after the regions: a policy that knows it has been turning one way for seconds can
+    #: learn to stop, and still does so frozen (the learner needs one more input).
+    turn_input: bool = False
     #: The agents (indices) that receive the progress and turning terms; empty: every agent.
     progress_agents: tuple[int, ...] = ()
     #: measured: the progress terms use the wheel speeds the robot reports (the driver's
@@ -139,10 +143,11 @@ class KheperaTaskConfig:
     robot_limit: float = 0.0
 
     def check(self, path: str, n_inputs: int) -> None:
-        if len(self.regions_deg) != n_inputs:
+        if len(self.regions_deg) + int(self.turn_input) != n_inputs:
+            turn = " and the turn input" if self.turn_input else ""
             raise ConfigError(
                 f"{path}.regions_deg: the learner has {n_inputs} inputs, "
-                f"got {len(self.regions_deg)} regions"
+                f"got {len(self.regions_deg)} regions{turn}"
             )
         if not self.headings_deg:
             raise ConfigError(f"{path}.headings_deg: needs the ring sensors' headings")
@@ -221,7 +226,9 @@ class KheperaAvoidance:
 
     def reward(self, regions: NDArray[np.float64]) -> NDArray[np.float64]:
         """Section 6.2.2.1's -1 per colliding region (or shared), plus the progress terms for
-        the last wheel speeds (measured or commanded), the circling term and the stall penalty."""
+        the last wheel speeds (measured or commanded), the circling term and the stall penalty.
+        ``regions``: what :meth:`observe` returned (the turn input, if any, last: not a region)."""
+        regions = regions[: len(self.cfg.regions_deg)]
         hit = regions >= self.cfg.threshold
         r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
@@ -235,8 +242,8 @@ class KheperaAvoidance:
         else:
             r += bonus
         if self.cfg.circling > 0.0:
-            d = self.cfg.circling_decay
-            self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
+            if not self.cfg.turn_input:  # else observe() keeps the average
+                self._average_turn(left, right)
             side = self._left if self._turn > 0.0 else self._right
             r[side] -= self.cfg.circling * abs(self._turn)
         if self.cfg.stall > 0.0 and self._measured is not None:
@@ -248,6 +255,11 @@ class KheperaAvoidance:
                 else:
                     r -= self.cfg.stall
         return r
+
+    def _average_turn(self, left: float, right: float) -> None:
+        """The circling term's average T of the signed turn (right - left) / (2 max)."""
+        d = self.cfg.circling_decay
+        self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * self.cfg.max_wheel_speed)
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
@@ -262,7 +274,8 @@ class KheperaAvoidance:
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
     def observe(self, observation: KheperaObservation) -> NDArray[np.float64]:
-        """The regions (eq. 6.3) of a reading, after noting the wheel speeds reported with it.
+        """The regions (eq. 6.3) of a reading (and, with ``turn_input``, the averaged turn
+        last), after noting the wheel speeds reported with it.
         ValueError, and nothing noted, unless the reading has at least n_sensors values, each
         in [0, 1] (normalised), and the speeds pass :func:`check_wheels`."""
         ir = np.asarray(observation.proximity, dtype=np.float64)
@@ -280,6 +293,11 @@ class KheperaAvoidance:
         if self.cfg.hold > 0.0:
             x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
             self._held = x
+        if self.cfg.turn_input:
+            use_measured = self.cfg.progress_from == "measured" and self._measured is not None
+            left, right = self._measured if use_measured else self._last_wheels
+            self._average_turn(float(left), float(right))
+            x = np.append(x, self._turn)
         return x
 
     def failed(self, regions: NDArray[np.float64]) -> bool:

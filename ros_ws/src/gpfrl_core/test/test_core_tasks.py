@@ -180,6 +180,26 @@ def test_circling_costs_the_agent_of_the_side_the_robot_keeps_turning_to() -> No
             dataclasses.replace(cfg, **bad).check("settings", 4)
 
 
+def test_the_turn_input_is_the_averaged_turn_after_the_regions() -> None:
+    cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.5, turn_input=True,
+                            max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    ring = np.zeros(9)
+    ring[1] = 1.0  # the sensor at 76.7 degrees left touching: the left region alone is near
+    x = task.observe(KheperaObservation(ring, np.array([0.02, 0.08])))  # a left turn, 0.3
+    assert x.shape == (5,) and x[4] == pytest.approx(0.5 * 0.3)
+    x = task.observe(KheperaObservation(ring, np.array([0.02, 0.08])))
+    assert x[4] == pytest.approx(0.75 * 0.3)
+    # the reward reads the regions only, and charges the averaged turn once per observation
+    r = task.reward(x)
+    assert r.shape == (4,) and r[2] == pytest.approx(-1.0 - 0.75 * 0.3)
+    np.testing.assert_array_equal(r[[0, 1, 3]], 0.0)
+    assert task.reward(x)[2] == r[2]
+    with pytest.raises(Exception, match="got 4 regions and the turn input"):
+        cfg.check("settings", 4)
+    cfg.check("settings", 5)
+
+
 def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     task = KheperaAvoidance(KheperaTaskConfig(max_wheel_speed=0.0833, output_scale=12000.0))
     np.testing.assert_allclose(task.wheel_speeds([6000.0, -6000.0]), [0.04165, -0.04165])
