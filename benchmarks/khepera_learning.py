@@ -193,6 +193,13 @@ TRIED.update({
     "turn_input": ("khepera_avoidance", {"turn_input": True}, {"inputs": _TURN_INPUTS}),
     "turn_input_c8": ("khepera_avoidance", {"turn_input": True, "circling": 8.0},
                       {"inputs": _TURN_INPUTS}),
+    "reflex3": ("khepera_avoidance", {}, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0, fixed=True),
+        _prior("front_left", 1, "turn_right", 1.0, fixed=True),
+        _prior("front_right", 1, "turn_left", 1.0, fixed=True)]}}),
+    "reflex3_learned": ("khepera_avoidance", {}, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0, fixed=True),
+        _prior("front_left", 1, "turn_right", 1.0), _prior("front_right", 1, "turn_left", 1.0)]}}),
     "turn_input_prior": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
             _prior("front", 1, "turn_right", 1.0, fixed=True),
