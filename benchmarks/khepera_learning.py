@@ -200,6 +200,11 @@ TRIED.update({
     "reflex3_learned": ("khepera_avoidance", {}, {"actor": {"prior": [
         _prior("front", 1, "turn_right", 1.0, fixed=True),
         _prior("front_left", 1, "turn_right", 1.0), _prior("front_right", 1, "turn_left", 1.0)]}}),
+    "slow_ahead": ("khepera_avoidance", {}, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0, fixed=True), _prior("front", 1, "forward", -1.0)]}}),
+    "slow_ahead_fixed": ("khepera_avoidance", {}, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0, fixed=True),
+        _prior("front", 1, "forward", -1.0, fixed=True)]}}),
     "turn_input_prior": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
             _prior("front", 1, "turn_right", 1.0, fixed=True),
