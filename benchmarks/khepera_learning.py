@@ -115,10 +115,21 @@ _THREE_MFS = [{"name": n, "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.0
               for n in ("front", "back", "left", "right")]  # fmt: skip
 
 
-def _two_mfs(far: tuple[float, float], near: tuple[float, float]) -> list[dict[str, Any]]:
+def _two_mfs(far: tuple[float, float], near: tuple[float, float],
+             names: tuple[str, ...] = ("front", "back", "left", "right")) -> list[dict[str, Any]]:
     return [{"name": n, "mfs": [{"shape": "left", "centre": far[0], "sigma": far[1]},
                                 {"shape": "right", "centre": near[0], "sigma": near[1]}]}
-            for n in ("front", "back", "left", "right")]  # fmt: skip
+            for n in names]  # fmt: skip
+
+
+#: The default's four region inputs (learners/khepera_reflex.yaml) and the averaged turn (task
+#: ``turn_input``): sustained right turn (negative), straight, sustained left turn.
+_TURN_INPUTS = [
+    *_two_mfs((0.02, 0.04), (0.2, 0.08), ("front", "back", "front_left", "front_right")),
+    {"name": "turn", "mfs": [{"shape": "left", "centre": -0.2, "sigma": 0.1},
+                             {"shape": "centre", "centre": 0.0, "sigma": 0.1},
+                             {"shape": "right", "centre": 0.2, "sigma": 0.1}]},
+]  # fmt: skip
 
 
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
@@ -178,18 +189,6 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_d98": ("khepera_avoidance", {"circling_decay": 0.98}, {}),
     "default_d995": ("khepera_avoidance", {"circling_decay": 0.995}, {}),
     "default_no_back": ("khepera_avoidance", {"progress_agents": (0, 2, 3)}, {}),
-}  # fmt: skip
-#: The default's four region inputs and the averaged turn (task ``turn_input``): sustained
-#: right turn (negative), straight, sustained left turn.
-_TURN_INPUTS = [
-    *[{"name": n, "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.04},
-                          {"shape": "right", "centre": 0.2, "sigma": 0.08}]}
-      for n in ("front", "back", "front_left", "front_right")],
-    {"name": "turn", "mfs": [{"shape": "left", "centre": -0.2, "sigma": 0.1},
-                             {"shape": "centre", "centre": 0.0, "sigma": 0.1},
-                             {"shape": "right", "centre": 0.2, "sigma": 0.1}]},
-]  # fmt: skip
-TRIED.update({
     "turn_input": ("khepera_avoidance", {"turn_input": True}, {"inputs": _TURN_INPUTS}),
     "turn_input_c8": ("khepera_avoidance", {"turn_input": True, "circling": 8.0},
                       {"inputs": _TURN_INPUTS}),
@@ -214,7 +213,7 @@ TRIED.update({
             _prior("front", 1, "turn_right", 1.0, fixed=True),
             _prior("turn", 0, "turn_right", -2.0, fixed=True),
             _prior("turn", 2, "turn_left", -2.0, fixed=True)]}}),
-})  # fmt: skip
+}  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
 EVAL_SEEDS = range(1000, 2000)

@@ -233,17 +233,14 @@ class KheperaAvoidance:
         r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
         vmax = self.cfg.max_wheel_speed
-        use_measured = self.cfg.progress_from == "measured" and self._measured is not None
-        left, right = self._measured if use_measured else self._last_wheels
+        left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
         bonus -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
         if self.cfg.progress_agents:
             r[list(self.cfg.progress_agents)] += bonus
         else:
             r += bonus
-        if self.cfg.circling > 0.0:
-            if not self.cfg.turn_input:  # else observe() keeps the average
-                self._average_turn(left, right)
+        if self.cfg.circling > 0.0:  # observe() keeps the average
             side = self._left if self._turn > 0.0 else self._right
             r[side] -= self.cfg.circling * abs(self._turn)
         if self.cfg.stall > 0.0 and self._measured is not None:
@@ -256,10 +253,11 @@ class KheperaAvoidance:
                     r -= self.cfg.stall
         return r
 
-    def _average_turn(self, left: float, right: float) -> None:
-        """The circling term's average T of the signed turn (right - left) / (2 max)."""
-        d = self.cfg.circling_decay
-        self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * self.cfg.max_wheel_speed)
+    def _term_wheels(self) -> NDArray[np.float64]:
+        """[left, right] (m/s) for the progress and circling terms: the reported speeds, or the
+        last command (``progress_from: commanded``, or before any report)."""
+        use_measured = self.cfg.progress_from == "measured" and self._measured is not None
+        return self._measured if use_measured else self._last_wheels  # type: ignore[return-value]
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
@@ -293,10 +291,12 @@ class KheperaAvoidance:
         if self.cfg.hold > 0.0:
             x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
             self._held = x
+        if self.cfg.circling > 0.0 or self.cfg.turn_input:
+            # T, the exponential average of the signed turn (right - left) / (2 max)
+            left, right = self._term_wheels()
+            d, vmax = self.cfg.circling_decay, self.cfg.max_wheel_speed
+            self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
         if self.cfg.turn_input:
-            use_measured = self.cfg.progress_from == "measured" and self._measured is not None
-            left, right = self._measured if use_measured else self._last_wheels
-            self._average_turn(float(left), float(right))
             x = np.append(x, self._turn)
         return x
 

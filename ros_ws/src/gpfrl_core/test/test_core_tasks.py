@@ -156,25 +156,28 @@ def test_circling_costs_the_agent_of_the_side_the_robot_keeps_turning_to() -> No
     cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.9, max_wheel_speed=0.1,
                             output_scale=1.0, regions_deg=(0.0, 180.0, 45.0, -45.0))  # fmt: skip
     task = KheperaAvoidance(cfg)
+
+    def reward(wheels: list[float]) -> np.ndarray:  # one step, nothing near, these wheels
+        return task.reward(task.observe(KheperaObservation(np.zeros(9), np.array(wheels))))
+
     task.wheel_speeds([0.08, 0.02])  # commanded: a right turn
-    task.measured_wheels([0.08, 0.02])  # turn (0.02 - 0.08) / 0.2 = -0.3: to the right
-    first = task.reward(np.zeros(4))
+    # measured: turn (0.02 - 0.08) / 0.2 = -0.3, to the right
+    first = reward([0.08, 0.02])
     np.testing.assert_allclose(first, [0.0, 0.0, 0.0, -0.1 * 0.3])  # front_right's agent
     for _ in range(60):  # kept up, the average reaches the turn itself
-        last = task.reward(np.zeros(4))
+        last = reward([0.08, 0.02])
     np.testing.assert_allclose(last, [0.0, 0.0, 0.0, -0.3], atol=1e-3)
-    task.measured_wheels([0.02, 0.08])  # a turn to the left pays first for the right's average
-    assert task.reward(np.zeros(4))[3] < 0.0
+    # a turn to the left pays first for the right's average
+    assert reward([0.02, 0.08])[3] < 0.0
     for _ in range(60):
-        last = task.reward(np.zeros(4))
+        last = reward([0.02, 0.08])
     np.testing.assert_allclose(last, [0.0, 0.0, -0.3, 0.0], atol=1e-3)  # front_left's agent
-    task.measured_wheels([0.05, 0.05])  # straight: the cost fades
-    for _ in range(60):
-        last = task.reward(np.zeros(4))
+    for _ in range(60):  # straight: the cost fades
+        last = reward([0.05, 0.05])
     np.testing.assert_allclose(last, 0.0, atol=1e-3)
     off = KheperaAvoidance(dataclasses.replace(cfg, circling=0.0))
-    off.measured_wheels([0.08, 0.02])
-    np.testing.assert_array_equal(off.reward(np.zeros(4)), [0, 0, 0, 0])
+    x = off.observe(KheperaObservation(np.zeros(9), np.array([0.08, 0.02])))
+    np.testing.assert_array_equal(off.reward(x), [0, 0, 0, 0])
     for bad in ({"circling": -1.0}, {"circling_decay": 1.0}):
         with pytest.raises(Exception, match=next(iter(bad))):
             dataclasses.replace(cfg, **bad).check("settings", 4)
