@@ -55,6 +55,15 @@ def _feed(pub: Any, commands: list, readings: list[list[float]]) -> None:
         )
 
 
+def _first_answer(pub: Any, reading: Any, *answers: list) -> None:
+    """Publish the first reading (it resets the learner) until every list of ``answers`` has
+    heard of it, then let the answers in flight land: a topic's first messages can go out
+    before discovery has matched both ends. Every later reading is answered on every topic."""
+    wait_for(lambda: pub.publish(reading) or all(answers), timeout=10, interval=0.5,
+             what="the first answer on every topic")  # fmt: skip
+    time.sleep(0.5)
+
+
 def _readings(n: int, seed: int = 0) -> list[list[float]]:
     rng = np.random.default_rng(seed)
     return [(rng.uniform(0, 0.6, 11) * (rng.random(11) < 0.3)).astype(float).tolist()
@@ -120,20 +129,21 @@ def test_khepera_readings_are_paired_with_their_cycle_s_speeds_and_answered_by_s
             wheels.publish(stamped(JointState(name=["left_wheel_joint", "right_wheel_joint"],
                                               velocity=[omega, omega]), speeds_at))  # fmt: skip
             time.sleep(0.2)
-        n = len(commands)
+        n, m = len(commands), len(rewards)
         reading = stamped(IrReadings(proximity=[0.0] * 11), reading_at)
         pub.publish(reading)
-        wait_for(lambda: len(commands) > n and len(rewards) > n, timeout=10, what="the answer")
+        wait_for(lambda: len(commands) > n and len(rewards) > m, timeout=10, what="the answer")
         assert len(commands) == n + 1
         assert commands[-1].header.stamp == reading.header.stamp  # answers this reading
         return float(np.mean(rewards[-1].data))
 
-    cycle(1.0, None, 0.0)  # the first reading resets the learner
-    assert cycle(2.0, 2.01, vmax) == pytest.approx(0.2)  # its own cycle's speeds
+    _first_answer(pub, stamped(IrReadings(proximity=[0.0] * 11), 1.0), commands, rewards)
+    # 0.2 x the speed ahead / max, less the circling term of the first readings' turns (< 1e-3)
+    assert cycle(2.0, 2.01, vmax) == pytest.approx(0.2, abs=1e-3)  # its own cycle's speeds
     # Speeds stamped before the reading are an earlier cycle's: not this reading's, though
     # they came last; the task keeps the speeds it had.
-    assert cycle(3.5, 3.0, -vmax) == pytest.approx(0.2)
-    assert cycle(4.0, 4.01, -vmax) == pytest.approx(-0.2)  # its own: backward, -0.2
+    assert cycle(3.5, 3.0, -vmax) == pytest.approx(0.2, abs=1e-3)
+    assert cycle(4.0, 4.01, -vmax) == pytest.approx(-0.2, abs=1e-3)  # its own: backward
     node.stop()
 
 
@@ -169,16 +179,18 @@ def test_bad_wheel_speeds_and_readings_are_refused_counted_and_never_learned_fro
 
     def answered(reading_at: float) -> float:
         """An empty reading stamped ``reading_at``: the mean reward of the step it makes."""
-        n = len(commands)
+        n, m = len(commands), len(rewards)
         pub.publish(at(IrReadings(proximity=[0.0] * 11), reading_at))
-        wait_for(lambda: len(commands) > n and len(rewards) > n, timeout=10, what="the answer")
+        wait_for(lambda: len(commands) > n and len(rewards) > m, timeout=10, what="the answer")
         return float(np.mean(rewards[-1].data))
 
     started = time.monotonic()
-    answered(1.0)  # the first reading resets the learner
+    _first_answer(pub, at(IrReadings(proximity=[0.0] * 11), 1.0), commands, rewards, steps)
+    first_commands, first_step = len(commands), steps[-1].data
     wheels.publish(at(JointState(name=joints, velocity=[omega, omega]), 2.0))
     time.sleep(0.2)
-    assert answered(2.0) == pytest.approx(0.2)  # 0.2 x full speed ahead
+    # 0.2 x full speed ahead (less the circling term of the first readings' turns, < 1e-3)
+    assert answered(2.0) == pytest.approx(0.2, abs=1e-3)
     bad_wheels = [
         at(JointState(name=joints, velocity=[1.7e308, 1.7e308]), 3.0),
         at(JointState(name=joints, velocity=[math.nan, omega]), 3.0),
@@ -193,8 +205,9 @@ def test_bad_wheel_speeds_and_readings_are_refused_counted_and_never_learned_fro
         pub.publish(at(IrReadings(proximity=reading), 3.0))
         time.sleep(0.1)
     # the reading of that cycle: answered, with the last good speeds (none of its own)
-    assert answered(3.0) == pytest.approx(0.2)
-    assert len(commands) == 3 and steps[-1].data == 2  # no command, no step for the refused
+    assert answered(3.0) == pytest.approx(0.2, abs=1e-3)
+    # no command, no step for the refused
+    assert len(commands) == first_commands + 2 and steps[-1].data == first_step + 2
     elapsed = time.monotonic() - started
     assert node.stop() == 0
     out = node.output()
