@@ -213,6 +213,19 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
             _prior("front", 1, "turn_right", 1.0, fixed=True),
             _prior("turn", 0, "turn_right", -2.0, fixed=True),
             _prior("turn", 2, "turn_left", -2.0, fixed=True)]}}),
+    # exploration on the default, also while frozen (noise still applies to a frozen policy)
+    "default_noise02": ("khepera_avoidance", {}, {
+        "exploration": {"width": "constant", "sigma0": 0.2}}),
+    "default_noise03c": ("khepera_avoidance", {}, {
+        "exploration": {"width": "constant", "sigma0": 0.3}}),
+    "default_explore03": ("khepera_avoidance", {}, {"exploration": _EXPLORE03}),
+    # wider membership functions: rules a sparse world rarely fires learn from their neighbours
+    "default_wide": ("khepera_avoidance", {}, {"inputs": _two_mfs(
+        (0.02, 0.06), (0.2, 0.12), ("front", "back", "front_left", "front_right"))}),
+    # the progress term fading as the front region's reading rises to the level named
+    "default_clear10": ("khepera_avoidance", {"progress_clear": 0.1}, {}),
+    "default_clear15": ("khepera_avoidance", {"progress_clear": 0.15}, {}),
+    "default_clear30": ("khepera_avoidance", {"progress_clear": 0.3}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

@@ -101,6 +101,10 @@ class KheperaTaskConfig:
     #: Added to every agent's reward per step: progress x (commanded forward speed / max), so
     #: that travelling pays and standing still or spinning does not (0: the dissertation's).
     progress: float = 0.0
+    #: The progress term for travelling forward fades as the way ahead closes: times
+    #: max(0, 1 - front / progress_clear), front the region nearest ahead. Driving on toward an
+    #: obstacle then pays nothing before it is a collision. 0: off (it always pays).
+    progress_clear: float = 0.0
     #: Subtracted per step: turning x |left - right| / (2 max), against spinning in place.
     turning: float = 0.0
     #: Subtracted per step from the agent of the region on the side the robot keeps turning
@@ -164,6 +168,9 @@ class KheperaTaskConfig:
                               f"got {self.half_width_deg}")  # fmt: skip
         if not self.circling >= 0.0:
             raise ConfigError(f"{path}.circling: must be >= 0, got {self.circling}")
+        if not 0.0 <= self.progress_clear <= 1.0:
+            raise ConfigError(f"{path}.progress_clear: must be in [0, 1], "
+                              f"got {self.progress_clear}")  # fmt: skip
         for name in ("smoothing", "hold", "circling_decay"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ConfigError(f"{path}.{name}: must be in [0, 1), got {getattr(self, name)}")
@@ -235,6 +242,8 @@ class KheperaAvoidance:
         vmax = self.cfg.max_wheel_speed
         left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
+        if bonus > 0.0 and self.cfg.progress_clear > 0.0:
+            bonus *= max(0.0, 1.0 - regions[self._front] / self.cfg.progress_clear)
         bonus -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
         if self.cfg.progress_agents:
             r[list(self.cfg.progress_agents)] += bonus

@@ -125,6 +125,23 @@ def test_per_region_rewards_and_the_progress_terms() -> None:
     np.testing.assert_array_equal(shared.reward(np.array([0.2, 0.0, 0.0, 0.0])), [-1] * 4)
 
 
+def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
+    cfg = KheperaTaskConfig(progress=0.2, progress_clear=0.15, max_wheel_speed=0.1,
+                            output_scale=1.0, progress_from="commanded")  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    task.wheel_speeds([1.0, 1.0])  # full speed ahead
+    np.testing.assert_allclose(task.reward(np.zeros(4)), 0.2)  # the way clear: all of it
+    front = np.array([0.075, 0.0, 0.0, 0.0])  # halfway to progress_clear
+    np.testing.assert_allclose(task.reward(front), 0.1)
+    # at the level nothing is paid; the front's collision (-1 at the threshold) stays
+    np.testing.assert_allclose(task.reward(np.array([0.15, 0.0, 0.0, 0.0])), [-1, 0, 0, 0])
+    np.testing.assert_allclose(task.reward(np.array([0.0, 0.1, 0.1, 0.1])), 0.2)  # not ahead
+    task.wheel_speeds([-1.0, -1.0])  # backing away: the backward cost is kept
+    np.testing.assert_allclose(task.reward(front), -0.2)
+    with pytest.raises(Exception, match="progress_clear"):
+        dataclasses.replace(cfg, progress_clear=-0.1).check("settings", 4)
+
+
 def test_a_stall_penalises_the_agent_of_the_region_driven_toward() -> None:
     task = KheperaAvoidance(KheperaTaskConfig(stall=1.0, max_wheel_speed=0.1, output_scale=1.0))
     task.wheel_speeds([0.8, 0.8])  # forward at 0.08 m/s
