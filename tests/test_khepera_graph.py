@@ -116,9 +116,10 @@ def test_the_bluetooth_rehearsal_keeps_the_control_rate(demo_run, tmp_path: Path
     assert 120.0 <= s["round_trip_ms"] <= 175.0, s
     assert s["reading_age_ms"]["mean"] <= 200.0, s  # one round trip and the learner's step
     # real time on a shared machine: a reply now and then later than request_timeout (0.25 s)
-    # is given up on and drained (the rate above is kept), but the wheels never wait for a
-    # command long enough for the watchdog
-    assert s["timeouts"] <= 2 and s["watchdog_stops"] == 0, s
+    # is given up on and drained (the rate above is kept); the wheels wait for a command long
+    # enough for the watchdog (0.5 s) at most once in the 15 s (a CI run on 2 loaded cores
+    # stalled the graph once for about 0.5 s: reading age max 492 ms), and then stop, as they must
+    assert s["timeouts"] <= 2 and s["watchdog_stops"] <= 1, s
     assert policy.read_bytes() == before  # frozen: never written
 
 
