@@ -132,6 +132,18 @@ _TURN_INPUTS = [
 ]  # fmt: skip
 
 
+#: The front region with a third function, "very near" (dominant from 0.13, the collision
+#: threshold 0.15), between far and a "near" that now means approaching (0.07-0.13): a rule
+#: where driving on pays is no longer the rule where driving on collides.
+_FRONT3 = [
+    {"name": "front", "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.04},
+                              {"shape": "centre", "centre": 0.1, "sigma": 0.03},
+                              {"shape": "right", "centre": 0.16, "sigma": 0.03}]},
+    *_two_mfs((0.02, 0.04), (0.2, 0.08), ("back", "front_left", "front_right")),
+]  # fmt: skip
+_FRONT3_REFLEX = {"inputs": _FRONT3, "actor": {"prior": [
+    _prior("front", 1, "turn_right", 1.0, fixed=True),
+    _prior("front", 2, "turn_right", 1.0, fixed=True)]}}  # fmt: skip
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -226,6 +238,12 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_clear10": ("khepera_avoidance", {"progress_clear": 0.1}, {}),
     "default_clear15": ("khepera_avoidance", {"progress_clear": 0.15}, {}),
     "default_clear30": ("khepera_avoidance", {"progress_clear": 0.3}, {}),
+    # a "very near" front (24 rules), the turn-right reflex held in near and very near / in
+    # very near only
+    "front3": ("khepera_avoidance", {}, _FRONT3_REFLEX),
+    "front3_vn": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
+        _prior("front", 2, "turn_right", 1.0, fixed=True)]}}),
+    "front3_c8": ("khepera_avoidance", {"circling": 8.0}, _FRONT3_REFLEX),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
