@@ -122,10 +122,16 @@ def _two_mfs(far: tuple[float, float], near: tuple[float, float],
             for n in names]  # fmt: skip
 
 
-#: The default's four region inputs (learners/khepera_reflex.yaml) and the averaged turn (task
-#: ``turn_input``): sustained right turn (negative), straight, sustained left turn.
+#: The default's learner (learners/khepera_reflex.yaml) as a mapping: the variants below are
+#: it with the overrides they name, its region inputs and its declared reflex read from it.
+_DEFAULT_LEARNER = load_task_file(shipped_task_file("khepera_avoidance")).learner.to_dict()
+_REGION_INPUTS: list[dict[str, Any]] = _DEFAULT_LEARNER["inputs"]  # front, back, front_left, ..
+_REGION_NAMES = tuple(i["name"] for i in _REGION_INPUTS)
+_REFLEX: dict[str, Any] = _DEFAULT_LEARNER["actor"]["prior"][0]  # turn right, front near, held
+#: The default's region inputs and the averaged turn (task ``turn_input``): sustained right
+#: turn (negative), straight, sustained left turn.
 _TURN_INPUTS = [
-    *_two_mfs((0.02, 0.04), (0.2, 0.08), ("front", "back", "front_left", "front_right")),
+    *_REGION_INPUTS,
     {"name": "turn", "mfs": [{"shape": "left", "centre": -0.2, "sigma": 0.1},
                              {"shape": "centre", "centre": 0.0, "sigma": 0.1},
                              {"shape": "right", "centre": 0.2, "sigma": 0.1}]},
@@ -136,14 +142,13 @@ _TURN_INPUTS = [
 #: threshold 0.15), between far and a "near" that now means approaching (0.07-0.13): a rule
 #: where driving on pays is no longer the rule where driving on collides.
 _FRONT3 = [
-    {"name": "front", "mfs": [{"shape": "left", "centre": 0.02, "sigma": 0.04},
+    {"name": "front", "mfs": [_REGION_INPUTS[0]["mfs"][0],  # far, the default's
                               {"shape": "centre", "centre": 0.1, "sigma": 0.03},
                               {"shape": "right", "centre": 0.16, "sigma": 0.03}]},
-    *_two_mfs((0.02, 0.04), (0.2, 0.08), ("back", "front_left", "front_right")),
+    *_REGION_INPUTS[1:],
 ]  # fmt: skip
 _FRONT3_REFLEX = {"inputs": _FRONT3, "actor": {"prior": [
-    _prior("front", 1, "turn_right", 1.0, fixed=True),
-    _prior("front", 2, "turn_right", 1.0, fixed=True)]}}  # fmt: skip
+    _REFLEX, _prior("front", 2, "turn_right", 1.0, fixed=True)]}}  # fmt: skip
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -205,25 +210,22 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "turn_input_c8": ("khepera_avoidance", {"turn_input": True, "circling": 8.0},
                       {"inputs": _TURN_INPUTS}),
     "reflex3": ("khepera_avoidance", {}, {"actor": {"prior": [
-        _prior("front", 1, "turn_right", 1.0, fixed=True),
-        _prior("front_left", 1, "turn_right", 1.0, fixed=True),
+        _REFLEX, _prior("front_left", 1, "turn_right", 1.0, fixed=True),
         _prior("front_right", 1, "turn_left", 1.0, fixed=True)]}}),
     "reflex3_learned": ("khepera_avoidance", {}, {"actor": {"prior": [
-        _prior("front", 1, "turn_right", 1.0, fixed=True),
-        _prior("front_left", 1, "turn_right", 1.0), _prior("front_right", 1, "turn_left", 1.0)]}}),
+        _REFLEX, _prior("front_left", 1, "turn_right", 1.0),
+        _prior("front_right", 1, "turn_left", 1.0)]}}),
     "slow_ahead": ("khepera_avoidance", {}, {"actor": {"prior": [
-        _prior("front", 1, "turn_right", 1.0, fixed=True), _prior("front", 1, "forward", -1.0)]}}),
+        _REFLEX, _prior("front", 1, "forward", -1.0)]}}),
     "slow_ahead_fixed": ("khepera_avoidance", {}, {"actor": {"prior": [
-        _prior("front", 1, "turn_right", 1.0, fixed=True),
-        _prior("front", 1, "forward", -1.0, fixed=True)]}}),
+        _REFLEX, _prior("front", 1, "forward", -1.0, fixed=True)]}}),
     "turn_input_prior": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
-            _prior("front", 1, "turn_right", 1.0, fixed=True),
-            _prior("turn", 0, "turn_right", -2.0), _prior("turn", 2, "turn_left", -2.0)]}}),
+            _REFLEX, _prior("turn", 0, "turn_right", -2.0),
+            _prior("turn", 2, "turn_left", -2.0)]}}),
     "turn_input_prior_fixed": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
-            _prior("front", 1, "turn_right", 1.0, fixed=True),
-            _prior("turn", 0, "turn_right", -2.0, fixed=True),
+            _REFLEX, _prior("turn", 0, "turn_right", -2.0, fixed=True),
             _prior("turn", 2, "turn_left", -2.0, fixed=True)]}}),
     # exploration on the default, also while frozen (noise still applies to a frozen policy)
     "default_noise02": ("khepera_avoidance", {}, {
@@ -232,8 +234,8 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
         "exploration": {"width": "constant", "sigma0": 0.3}}),
     "default_explore03": ("khepera_avoidance", {}, {"exploration": _EXPLORE03}),
     # wider membership functions: rules a sparse world rarely fires learn from their neighbours
-    "default_wide": ("khepera_avoidance", {}, {"inputs": _two_mfs(
-        (0.02, 0.06), (0.2, 0.12), ("front", "back", "front_left", "front_right"))}),
+    "default_wide": ("khepera_avoidance", {}, {
+        "inputs": _two_mfs((0.02, 0.06), (0.2, 0.12), _REGION_NAMES)}),
     # the progress term fading as the front region's reading rises to the level named
     "default_clear10": ("khepera_avoidance", {"progress_clear": 0.1}, {}),
     "default_clear15": ("khepera_avoidance", {"progress_clear": 0.15}, {}),

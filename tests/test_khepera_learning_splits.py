@@ -32,3 +32,25 @@ def test_the_split_constants_do_not_overlap() -> None:
     assert bench.SPLITS == {"tune": bench.TUNE_SEEDS, "eval": bench.EVAL_SEEDS}
     # the docstring states them
     assert "0-99" in bench.__doc__ and "1000-1999" in bench.__doc__
+
+
+def test_the_rule_trace_keeps_to_tuning_seeds(capsys) -> None:
+    from benchmarks import khepera_rule_trace as trace
+
+    with pytest.raises(SystemExit) as exit_info:
+        trace.main(["--seed", "1000"])
+    assert exit_info.value.code == 2
+    assert "--seed: a tuning seed (0-99), got 1000" in capsys.readouterr().err
+
+
+def test_the_rule_trace_names_each_rule_by_its_functions() -> None:
+    from benchmarks import khepera_rule_trace as trace
+    from gpfrl_core.learner import GPFRL
+
+    learner = GPFRL(bench.variant_task_file("front3").learner)
+    labels = trace.rule_labels(learner)
+    # the first input varies slowest (rule_grid): rule 0 all far, the last all at their last
+    assert len(labels) == 24 and len(set(labels)) == 24
+    assert labels[0] == "front0 back0 front_left0 front_right0"
+    assert labels[1] == "front0 back0 front_left0 front_right1"
+    assert labels[-1] == "front2 back1 front_left1 front_right1"
