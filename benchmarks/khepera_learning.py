@@ -246,6 +246,25 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "front3_vn": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
         _prior("front", 2, "turn_right", 1.0, fixed=True)]}}),
     "front3_c8": ("khepera_avoidance", {"circling": 8.0}, _FRONT3_REFLEX),
+    # the circling cost charged only in steps that turn the way of the average
+    "default_gate": ("khepera_avoidance", {"circling_gate": True}, {}),
+    "front3_gate": ("khepera_avoidance", {"circling_gate": True}, _FRONT3_REFLEX),
+    # eligibility traces: a step's reinforcement also reaches the rules of the steps before it
+    # (credit.rule_trace, the decay per step: 0.7 about 3 steps, 0.9 about 10, 0.5 s)
+    "default_trace07": ("khepera_avoidance", {}, {"credit": {"rule_trace": 0.7}}),
+    "default_trace09": ("khepera_avoidance", {}, {"credit": {"rule_trace": 0.9}}),
+    "front3_trace09": ("khepera_avoidance", {}, {**_FRONT3_REFLEX,
+                                                 "credit": {"rule_trace": 0.9}}),
+    # exploration noise correlated from step to step (exploration.correlation), width 0.3:
+    # a deviation lasts about a second (0.95) or 2.5 s (0.98), also in a frozen policy
+    "default_ou95": ("khepera_avoidance", {}, {"exploration": {
+        "width": "constant", "sigma0": 0.3, "correlation": 0.95}}),
+    "default_ou98": ("khepera_avoidance", {}, {"exploration": {
+        "width": "constant", "sigma0": 0.3, "correlation": 0.98}}),
+    "front3_ou95": ("khepera_avoidance", {}, {**_FRONT3_REFLEX, "exploration": {
+        "width": "constant", "sigma0": 0.3, "correlation": 0.95}}),
+    "default_ou95_s01": ("khepera_avoidance", {}, {"exploration": {
+        "width": "constant", "sigma0": 0.1, "correlation": 0.95}}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

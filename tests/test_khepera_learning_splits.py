@@ -54,3 +54,25 @@ def test_the_rule_trace_names_each_rule_by_its_functions() -> None:
     assert labels[0] == "front0 back0 front_left0 front_right0"
     assert labels[1] == "front0 back0 front_left0 front_right1"
     assert labels[-1] == "front2 back1 front_left1 front_right1"
+
+
+def test_every_named_variant_is_a_valid_and_distinct_task() -> None:
+    import numpy as np
+
+    from gpfrl_core.config import LearnerConfig
+    from gpfrl_core.learner import GPFRL
+    from gpfrl_core.tasks import KheperaObservation, make_task
+
+    seen: dict[object, str] = {}
+    for name in [*bench.VARIANTS, *bench.TRIED]:
+        tf = bench.variant_task_file(name)
+        # the overrides give a configuration its own checks accept, and a task that runs
+        learner = GPFRL(LearnerConfig.from_dict(tf.learner.to_dict()))
+        tf.settings.check(f"{name}.settings", learner.n_inputs)
+        task = make_task(tf)
+        x = task.observe(KheperaObservation(np.full(9, 0.05), np.zeros(2)))
+        learner.reset(x)
+        assert np.all(np.isfinite(learner.step(x, task.reward(x)))), name
+        key = (repr(tf.learner.to_dict()), repr(tf.settings))
+        assert key not in seen, f"{name} is the same task as {seen.get(key)}"
+        seen[key] = name

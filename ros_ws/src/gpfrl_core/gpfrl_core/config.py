@@ -209,8 +209,15 @@ class ExplorationConfig:
     #: predicted_failure explores as the critic's prediction falls below this (0: only where
     #: it predicts failure; a task that rewards progress can explore where progress stops).
     baseline: float = 0.0
+    #: Correlation of the noise from step to step (0: none, a fresh draw each step, eq. 5.7):
+    #: eta_k = correlation x eta_k(t-1) + sqrt(1 - correlation^2) x the new draw, so that with
+    #: a constant width a deviation lasts about 1 / (1 - correlation) steps (a turn held for
+    #: a second instead of a jitter that averages out) and keeps the width sigma0.
+    correlation: float = 0.0
 
     def check(self, path: str) -> None:
+        if not 0.0 <= self.correlation < 1.0:
+            raise ConfigError(f"{path}.correlation: must be in [0, 1), got {self.correlation}")
         if self.clip is not None and self.clip <= 0.0:
             raise ConfigError(f"{path}.clip: must be > 0 or null, got {self.clip}")
         if self.sigma0 < 0.0:
@@ -296,6 +303,9 @@ class LearnerConfig:
         self.credit.check("credit")
         self.exploration.check("exploration")
         self.selection.check("selection", len(self.agents))
+        if self.actor.action_credit == "sign" and self.exploration.correlation > 0.0:
+            raise ConfigError("exploration.correlation: needs the noise itself, which "
+                              "actor.action_credit: sign replaces by the action's sign")
         if self.actor.action_credit == "sign" and self.selection.kind not in ("bang_bang",
                                                                                "signed"):
             raise ConfigError("actor.action_credit: sign needs a one-output selection "

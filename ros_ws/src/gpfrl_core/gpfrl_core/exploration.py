@@ -60,3 +60,18 @@ def noise(sigma: float, z: float, scale: float, clip: float) -> float:
     if eta < -clip:
         return -clip
     return eta
+
+
+@kernel
+def correlated(previous: float, fresh: float, correlation: float, clip: float) -> float:
+    """Noise correlated from step to step (``exploration.correlation``, an AR(1) process):
+    ``correlation * previous + sqrt(1 - correlation^2) * fresh``, limited to +-``clip``;
+    ``fresh`` itself when the correlation is 0 (eq. 5.7's independent draws)."""
+    if correlation == 0.0:
+        return fresh
+    eta = correlation * previous + math.sqrt(1.0 - correlation * correlation) * fresh
+    if eta > clip:
+        return clip
+    if eta < -clip:
+        return -clip
+    return eta

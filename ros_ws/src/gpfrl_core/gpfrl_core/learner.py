@@ -88,6 +88,7 @@ class Params(NamedTuple):
     noise_clip: float
     sigma0: float
     noise_baseline: float
+    noise_correlation: float
     selection: int
     behaviours: NDArray[np.float64]  # (K, n_out)
     gain: float
@@ -220,7 +221,8 @@ def act_kernel(c: Params, s: State, rng: np.random.Generator) -> int:
             c.noise_kind, s.p_old[k], s.P[k], c.sigma0, c.noise_baseline
         )
         z = rng.standard_normal() if c.noise_kind != exploration.NOISE_NONE else 0.0
-        s.eta[k] = exploration.noise(s.sigma[k], z, c.noise_scale, c.noise_clip)
+        fresh = exploration.noise(s.sigma[k], z, c.noise_scale, c.noise_clip)
+        s.eta[k] = exploration.correlated(s.eta[k], fresh, c.noise_correlation, c.noise_clip)
     uniform = rng.random() if c.selection == selection.ARGMAX_THRESHOLD else 0.0
     chosen = selection.select_action(
         c.selection, s.P, s.eta, c.behaviours, c.gain, c.limit, c.epsilon,
@@ -319,6 +321,7 @@ def make_params(cfg: LearnerConfig) -> Params:
         noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,
         sigma0=cfg.exploration.sigma0,
         noise_baseline=cfg.exploration.baseline,
+        noise_correlation=cfg.exploration.correlation,
         selection=selection.SELECTIONS[sel.kind],
         behaviours=behaviours,
         gain=sel.gain,

@@ -116,6 +116,10 @@ class KheperaTaskConfig:
     circling: float = 0.0
     #: The average's factor per step: 0.99 remembers about 100 steps (5 s at 20 Hz).
     circling_decay: float = 0.99
+    #: The circling cost only in steps whose own turn (the wheel speeds of the step) goes the
+    #: way of the average: a rule that already steers out of the loop (straight, or the other
+    #: way) is not charged for the turns before it. False: every step while the average turns.
+    circling_gate: bool = False
     #: The averaged turn T (above, with circling_decay) is also the learner's last input,
     #: after the regions: a policy that knows it has been turning one way for seconds can
     #: learn to stop, and still does so frozen (the learner needs one more input).
@@ -251,7 +255,8 @@ class KheperaAvoidance:
             r += bonus
         if self.cfg.circling > 0.0:  # observe() keeps the average
             side = self._left if self._turn > 0.0 else self._right
-            r[side] -= self.cfg.circling * abs(self._turn)
+            if not self.cfg.circling_gate or (right - left) * self._turn > 0.0:
+                r[side] -= self.cfg.circling * abs(self._turn)
         if self.cfg.stall > 0.0 and self._measured is not None:
             commanded = (self._last_wheels[0] + self._last_wheels[1]) / 2.0
             made = (self._measured[0] + self._measured[1]) / 2.0

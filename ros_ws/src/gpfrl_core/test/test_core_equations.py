@@ -230,6 +230,22 @@ def test_noise_scale_and_clip() -> None:
     assert exploration.noise(0.8, -3.0, 1.0, 1.0) == -1.0
 
 
+def test_correlated_noise_keeps_part_of_the_last_deviation() -> None:
+    assert exploration.correlated(0.4, -0.2, 0.0, INF) == -0.2  # 0: eq. 5.7's fresh draw
+    c = 0.8
+    assert exploration.correlated(0.5, 0.1, c, INF) == pytest.approx(0.4 + 0.6 * 0.1)
+    assert exploration.correlated(0.9, 0.9, c, 1.0) == 1.0  # the clip still holds
+    # an AR(1) process: a constant width keeps its spread, and a deviation lasts
+    rng = np.random.default_rng(3)
+    eta, seq = 0.0, []
+    for z in rng.standard_normal(20000):
+        eta = exploration.correlated(eta, 0.3 * z, 0.95, INF)
+        seq.append(eta)
+    arr = np.asarray(seq)
+    assert arr.std() == pytest.approx(0.3, rel=0.1)
+    assert np.corrcoef(arr[:-1], arr[1:])[0, 1] == pytest.approx(0.95, abs=0.02)
+
+
 # --- action selections -------------------------------------------------------------------------
 def _select(kind: int, P: list[float], eta: list[float] | None = None, **kw: float) -> tuple:
     Pa = np.array(P, dtype=float)

@@ -25,6 +25,7 @@ import numpy.lib.format as npformat
 import pytest
 
 from gpfrl_core import GPFRL, LearnerConfig, PolicyFileError, load_config
+from gpfrl_core.config import ConfigError
 
 LEARNERS = Path(__file__).resolve().parents[1] / "learners"  # the source tree's
 E2 = math.exp(-2.0)
@@ -555,6 +556,30 @@ def test_a_frozen_policy_acts_without_learning() -> None:
     np.testing.assert_array_equal(learner.w, w)
     np.testing.assert_array_equal(learner.v, v)
     assert u_near.sum() < u_far.sum()  # forward is switched off where the front was near
+
+
+def test_correlated_exploration_carries_the_noise_over_and_is_validated() -> None:
+    def noise(correlation: float) -> np.ndarray:
+        cfg = small(exploration={"width": "constant", "sigma0": 0.3,
+                                 "correlation": correlation})  # fmt: skip
+        learner = GPFRL(cfg)
+        learner.reset([0.2])
+        out = []
+        for _ in range(3000):
+            learner.step([0.2], r=0.0)
+            out.append(learner.state.eta[0])
+        return np.asarray(out)
+
+    for correlation in (0.0, 0.9):
+        eta = noise(correlation)
+        lag1 = np.corrcoef(eta[:-1], eta[1:])[0, 1]
+        assert lag1 == pytest.approx(correlation, abs=0.05)
+        assert eta.std() == pytest.approx(0.3, rel=0.15)
+    with pytest.raises(ConfigError, match=r"exploration\.correlation"):
+        GPFRL(small(exploration={"width": "constant", "sigma0": 0.3, "correlation": 1.0}))
+    with pytest.raises(ConfigError, match=r"exploration\.correlation"):
+        GPFRL(small(actor={"alpha": 1.0, "clamp": None, "action_credit": "sign"},
+                    exploration={"width": "constant", "sigma0": 0.3, "correlation": 0.5}))
 
 
 def test_exploration_credit_multiplies_the_step_by_the_noise_taken() -> None:

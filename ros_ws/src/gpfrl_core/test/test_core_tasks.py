@@ -200,6 +200,30 @@ def test_circling_costs_the_agent_of_the_side_the_robot_keeps_turning_to() -> No
             dataclasses.replace(cfg, **bad).check("settings", 4)
 
 
+def test_the_gated_circling_cost_spares_a_step_that_steers_out_of_the_loop() -> None:
+    cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.9, circling_gate=True,
+                            max_wheel_speed=0.1, output_scale=1.0,
+                            regions_deg=(0.0, 180.0, 45.0, -45.0))  # fmt: skip
+    task = KheperaAvoidance(cfg)
+
+    def reward(wheels: list[float]) -> np.ndarray:  # one step, nothing near, these wheels
+        return task.reward(task.observe(KheperaObservation(np.zeros(9), np.array(wheels))))
+
+    for _ in range(60):  # a right turn kept up: charged to front_right's agent, as ungated
+        last = reward([0.08, 0.02])
+    np.testing.assert_allclose(last, [0.0, 0.0, 0.0, -0.3], atol=1e-3)
+    # straight or to the left while the average still turns right: no charge (ungated, the
+    # right's agent would pay about 0.3 for it)
+    np.testing.assert_array_equal(reward([0.05, 0.05]), [0.0] * 4)
+    np.testing.assert_array_equal(reward([0.02, 0.08]), [0.0] * 4)
+    assert reward([0.08, 0.02])[3] < -0.2  # turning right again pays again
+    ungated = KheperaAvoidance(dataclasses.replace(cfg, circling_gate=False))
+    for _ in range(60):
+        ungated.reward(ungated.observe(KheperaObservation(np.zeros(9), np.array([0.08, 0.02]))))
+    x = ungated.observe(KheperaObservation(np.zeros(9), np.array([0.05, 0.05])))
+    assert ungated.reward(x)[3] < -0.2
+
+
 def test_the_turn_input_is_the_averaged_turn_after_the_regions() -> None:
     cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.5, turn_input=True,
                             max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip
