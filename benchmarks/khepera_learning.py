@@ -265,6 +265,12 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
         "width": "constant", "sigma0": 0.3, "correlation": 0.95}}),
     "default_ou95_s01": ("khepera_avoidance", {}, {"exploration": {
         "width": "constant", "sigma0": 0.1, "correlation": 0.95}}),
+    # the reflex that drives the pocket loops, weaker or learnable where the front is near
+    "default_reflex05": ("khepera_avoidance", {}, {"actor": {"prior": [
+        _prior("front", 1, "turn_right", 0.5, fixed=True)]}}),
+    "front3_mix": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.0), _prior("front", 2, "turn_right", 1.0,
+                                                      fixed=True)]}}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
