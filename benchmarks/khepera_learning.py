@@ -271,6 +271,10 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "front3_mix": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
         _prior("front", 1, "turn_right", 1.0), _prior("front", 2, "turn_right", 1.0,
                                                       fixed=True)]}}),
+    # a narrower front region (half_widths_deg): the reflex turns at what is ahead, not at
+    # what the robot passes at its side (the pocket loops)
+    "default_front60": ("khepera_avoidance", {"half_widths_deg": (60.0, 90.0, 90.0, 90.0)}, {}),
+    "default_front45": ("khepera_avoidance", {"half_widths_deg": (45.0, 90.0, 90.0, 90.0)}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

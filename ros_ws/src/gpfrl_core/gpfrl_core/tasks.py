@@ -85,6 +85,10 @@ class KheperaTaskConfig:
     #: Half-width (degrees) of a region: the sensors within it count, each weighted by
     #: (half_width - angle to the region's direction) (eq. 6.3: 90).
     half_width_deg: float = 90.0
+    #: Half-widths (degrees) per region, in the order of regions_deg, in place of
+    #: half_width_deg (empty: half_width_deg for every region). A narrower front region
+    #: reads what is ahead, not what the robot passes at its side.
+    half_widths_deg: tuple[float, ...] = ()
     #: Exponential smoothing of the region readings over the steps: x = smoothing x_prev +
     #: (1 - smoothing) x_new (0: none, the dissertation's). Damps the IR noise (a fifth of the
     #: reading at 3-10 cm) that can flip the policy from step to step.
@@ -170,6 +174,12 @@ class KheperaTaskConfig:
         if not 0.0 < self.half_width_deg <= 180.0:
             raise ConfigError(f"{path}.half_width_deg: must be in (0, 180], "
                               f"got {self.half_width_deg}")  # fmt: skip
+        if self.half_widths_deg and len(self.half_widths_deg) != len(self.regions_deg):
+            raise ConfigError(f"{path}.half_widths_deg: one per region "
+                              f"({len(self.regions_deg)}), got {len(self.half_widths_deg)}")
+        if any(not 0.0 < h <= 180.0 for h in self.half_widths_deg):
+            raise ConfigError(f"{path}.half_widths_deg: each must be in (0, 180], "
+                              f"got {list(self.half_widths_deg)}")  # fmt: skip
         if not self.circling >= 0.0:
             raise ConfigError(f"{path}.circling: must be >= 0, got {self.circling}")
         if not 0.0 <= self.progress_clear <= 1.0:
@@ -192,17 +202,20 @@ class KheperaAvoidance:
         self.cfg = cfg
         headings = np.radians(np.asarray(cfg.headings_deg))
         weights = np.zeros((len(cfg.regions_deg), len(headings)))
+        widths = np.asarray(cfg.half_widths_deg or [cfg.half_width_deg] * len(cfg.regions_deg),
+                            dtype=np.float64)  # fmt: skip
         for k, direction in enumerate(np.radians(np.asarray(cfg.regions_deg))):
             angle = np.degrees(np.abs(np.angle(np.exp(1j * (headings - direction)))))
-            inside = angle < cfg.half_width_deg
-            weights[k] = np.where(inside, cfg.half_width_deg - angle, 0.0)
+            inside = angle < widths[k]
+            weights[k] = np.where(inside, widths[k] - angle, 0.0)
             if cfg.clustering == "mean":
                 weights[k] = inside.astype(float)
-        if np.any(weights.sum(axis=1) == 0.0):
-            raise ConfigError(f"khepera: a region has no sensor within {cfg.half_width_deg:g} "
-                              "degrees")  # fmt: skip
+        empty = np.flatnonzero(weights.sum(axis=1) == 0.0)
+        if empty.size:
+            raise ConfigError(f"khepera: region {int(empty[0])} has no sensor within "
+                              f"{widths[empty[0]]:g} degrees")  # fmt: skip
         self._max = cfg.clustering == "max"
-        self.weights = weights / (cfg.half_width_deg if self._max
+        self.weights = weights / (widths[:, None] if self._max
                                   else weights.sum(axis=1, keepdims=True))  # fmt: skip
         to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
         self._front = int(np.argmax(np.cos(to)))

@@ -59,9 +59,25 @@ def test_max_clustering_lets_one_sensor_make_its_region_near() -> None:
     narrow = KheperaAvoidance(dataclasses.replace(cfg, clustering="max", half_width_deg=45.0))
     np.testing.assert_allclose(narrow.inputs(pole), [0.0, 0.0])  # 45 degrees away: outside
     np.testing.assert_allclose(narrow.inputs([0.3, 0.0, 0.6, 0.0]), [0.3, 0.6])
-    with pytest.raises(ValueError, match="a region has no sensor within 10 degrees"):
+    with pytest.raises(ValueError, match="region 0 has no sensor within 10 degrees"):
         KheperaAvoidance(KheperaTaskConfig(headings_deg=(45.0,), regions_deg=(0.0,),
                                            half_width_deg=10.0))  # fmt: skip
+
+
+def test_each_region_can_have_its_own_half_width() -> None:
+    cfg = KheperaTaskConfig(headings_deg=(0.0, 45.0, 90.0, 180.0), regions_deg=(0.0, 90.0),
+                            clustering="max", half_widths_deg=(45.0, 90.0))  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    pole = [0.0, 1.0, 0.0, 0.0]  # seen by the 45-degree sensor alone, at contact
+    # the front (45) no longer sees it; the left region (90) keeps (90 - 45) / 90 of it
+    np.testing.assert_allclose(task.inputs(pole), [0.0, 0.5])
+    np.testing.assert_allclose(task.inputs([0.6, 0.0, 0.0, 0.0]), [0.6, 0.0])
+    same = KheperaAvoidance(dataclasses.replace(cfg, half_widths_deg=(90.0, 90.0)))
+    np.testing.assert_allclose(same.weights, KheperaAvoidance(
+        dataclasses.replace(cfg, half_widths_deg=())).weights)  # fmt: skip
+    for bad, match in (((45.0,), "one per region"), ((0.0, 90.0), r"each must be in \(0, 180\]")):
+        with pytest.raises(Exception, match=match):
+            dataclasses.replace(cfg, half_widths_deg=bad).check("settings", 2)
 
 
 def test_smoothing_averages_the_regions_over_the_readings() -> None:
