@@ -275,6 +275,10 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # what the robot passes at its side (the pocket loops)
     "default_front60": ("khepera_avoidance", {"half_widths_deg": (60.0, 90.0, 90.0, 90.0)}, {}),
     "default_front45": ("khepera_avoidance", {"half_widths_deg": (45.0, 90.0, 90.0, 90.0)}, {}),
+    # who pays for a region's collision: every agent / also the forward agent for the regions
+    # ahead (the loops drive on at full speed with front-left past the threshold)
+    "default_shared": ("khepera_avoidance", {"reward": "shared"}, {}),
+    "default_ahead": ("khepera_avoidance", {"reward": "ahead"}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

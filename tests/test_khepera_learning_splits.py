@@ -76,3 +76,21 @@ def test_every_named_variant_is_a_valid_and_distinct_task() -> None:
         key = (repr(tf.learner.to_dict()), repr(tf.settings))
         assert key not in seen, f"{name} is the same task as {seen.get(key)}"
         seen[key] = name
+
+
+def test_the_step_trace_keeps_to_tuning_seeds_and_traces_its_window(tmp_path, capsys) -> None:
+    from benchmarks import khepera_step_trace as steps
+
+    with pytest.raises(SystemExit) as exit_info:
+        steps.main(["--seed", "1000"])
+    assert exit_info.value.code == 2
+    assert "--seed: a tuning seed (0-99), got 1000" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        steps.main(["--start", "20", "--end", "10"])
+    assert "0 <= start < end" in capsys.readouterr().err
+    rows = steps.trace("default", "open:3", 3, 2.0, 4.0, every=5)
+    # 2-4 s at 20 Hz: the steps 40-79 whose index is a multiple of 5, each a full row
+    assert [r["t"] for r in rows] == pytest.approx([2.05 + 0.25 * i for i in range(8)])
+    assert all(len(r["P"]) == 4 and len(r["regions"]) == 4 and len(r["ring"]) == 9
+               for r in rows)  # fmt: skip
+    assert all(0.0 <= p <= 1.0 for r in rows for p in r["P"])

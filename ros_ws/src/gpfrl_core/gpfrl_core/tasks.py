@@ -100,8 +100,10 @@ class KheperaTaskConfig:
     #: A region reading at or above this is a collision: agent k gets -1 (section 6.2.2.1).
     threshold: float = 0.15
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
-    #: gets -1 when any region collides.
-    reward: str = field(default="per_region", metadata=choices("per_region", "shared"))
+    #: gets -1 when any region collides; ahead: per_region, and the agent of the region
+    #: nearest ahead also gets -1 when a region ahead of the robot (within 90 degrees of
+    #: forward) collides: driving on closes on what is ahead to the sides too.
+    reward: str = field(default="per_region", metadata=choices("per_region", "shared", "ahead"))
     #: Added to every agent's reward per step: progress x (commanded forward speed / max), so
     #: that travelling pays and standing still or spinning does not (0: the dissertation's).
     progress: float = 0.0
@@ -219,6 +221,7 @@ class KheperaAvoidance:
                                   else weights.sum(axis=1, keepdims=True))  # fmt: skip
         to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
         self._front = int(np.argmax(np.cos(to)))
+        self._ahead = np.cos(to) > 1e-9  # the regions within 90 degrees of forward
         self._back = int(np.argmin(np.cos(to)))
         self._left = int(np.argmax(np.sin(to)))  # the regions nearest 90 degrees to each side
         self._right = int(np.argmin(np.sin(to)))
@@ -254,8 +257,10 @@ class KheperaAvoidance:
         ``regions``: what :meth:`observe` returned (the turn input, if any, last: not a region)."""
         regions = regions[: len(self.cfg.regions_deg)]
         hit = regions >= self.cfg.threshold
-        r = -hit.astype(np.float64) if self.cfg.reward == "per_region" else -float(hit.any())
+        r = -hit.astype(np.float64) if self.cfg.reward != "shared" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
+        if self.cfg.reward == "ahead" and np.any(hit[self._ahead]):
+            r[self._front] = -1.0
         vmax = self.cfg.max_wheel_speed
         left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
@@ -274,7 +279,7 @@ class KheperaAvoidance:
             commanded = (self._last_wheels[0] + self._last_wheels[1]) / 2.0
             made = (self._measured[0] + self._measured[1]) / 2.0
             if abs(commanded) >= STALL_MIN_SPEED * vmax and made / commanded < self.cfg.stall_ratio:
-                if self.cfg.reward == "per_region":  # the agent of the region driven toward
+                if self.cfg.reward != "shared":  # the agent of the region driven toward
                     r[self._front if commanded > 0.0 else self._back] -= self.cfg.stall
                 else:
                     r -= self.cfg.stall

@@ -141,6 +141,21 @@ def test_per_region_rewards_and_the_progress_terms() -> None:
     np.testing.assert_array_equal(shared.reward(np.array([0.2, 0.0, 0.0, 0.0])), [-1] * 4)
 
 
+def test_the_ahead_reward_also_charges_the_forward_agent_for_the_regions_ahead() -> None:
+    cfg = KheperaTaskConfig(reward="ahead", regions_deg=(0.0, 180.0, 45.0, -45.0))
+    task = KheperaAvoidance(cfg)
+    # front-left past the threshold: its own agent (turn left) and forward pay
+    np.testing.assert_array_equal(task.reward(np.array([0.0, 0.0, 0.2, 0.0])), [-1, 0, -1, 0])
+    np.testing.assert_array_equal(task.reward(np.array([0.0, 0.0, 0.0, 0.2])), [-1, 0, 0, -1])
+    # the front itself, or two regions ahead: forward pays once
+    np.testing.assert_array_equal(task.reward(np.array([0.2, 0.0, 0.2, 0.2])), [-1, 0, -1, -1])
+    # behind is not ahead: as per_region
+    np.testing.assert_array_equal(task.reward(np.array([0.0, 0.2, 0.0, 0.0])), [0, -1, 0, 0])
+    per_region = KheperaAvoidance(dataclasses.replace(cfg, reward="per_region"))
+    np.testing.assert_array_equal(per_region.reward(np.array([0.0, 0.0, 0.2, 0.0])),
+                                  [0, 0, -1, 0])  # fmt: skip
+
+
 def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
     cfg = KheperaTaskConfig(progress=0.2, progress_clear=0.15, max_wheel_speed=0.1,
                             output_scale=1.0, progress_from="commanded")  # fmt: skip
