@@ -279,6 +279,8 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # ahead (the loops drive on at full speed with front-left past the threshold)
     "default_shared": ("khepera_avoidance", {"reward": "shared"}, {}),
     "default_ahead": ("khepera_avoidance", {"reward": "ahead"}, {}),
+    "default_ahead02": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.2}, {}),
+    "default_ahead05": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.5}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

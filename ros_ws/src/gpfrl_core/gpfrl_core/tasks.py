@@ -104,6 +104,9 @@ class KheperaTaskConfig:
     #: nearest ahead also gets -1 when a region ahead of the robot (within 90 degrees of
     #: forward) collides: driving on closes on what is ahead to the sides too.
     reward: str = field(default="per_region", metadata=choices("per_region", "shared", "ahead"))
+    #: With reward: ahead, what the forward agent pays for a collision ahead to a side (1: as
+    #: for its own region's).
+    ahead_weight: float = 1.0
     #: Added to every agent's reward per step: progress x (commanded forward speed / max), so
     #: that travelling pays and standing still or spinning does not (0: the dissertation's).
     progress: float = 0.0
@@ -182,6 +185,8 @@ class KheperaTaskConfig:
         if any(not 0.0 < h <= 180.0 for h in self.half_widths_deg):
             raise ConfigError(f"{path}.half_widths_deg: each must be in (0, 180], "
                               f"got {list(self.half_widths_deg)}")  # fmt: skip
+        if not 0.0 <= self.ahead_weight <= 1.0:
+            raise ConfigError(f"{path}.ahead_weight: must be in [0, 1], got {self.ahead_weight}")
         if not self.circling >= 0.0:
             raise ConfigError(f"{path}.circling: must be >= 0, got {self.circling}")
         if not 0.0 <= self.progress_clear <= 1.0:
@@ -260,7 +265,7 @@ class KheperaAvoidance:
         r = -hit.astype(np.float64) if self.cfg.reward != "shared" else -float(hit.any())
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
         if self.cfg.reward == "ahead" and np.any(hit[self._ahead]):
-            r[self._front] = -1.0
+            r[self._front] = min(r[self._front], -self.cfg.ahead_weight)
         vmax = self.cfg.max_wheel_speed
         left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)

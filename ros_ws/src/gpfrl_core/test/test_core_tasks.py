@@ -151,6 +151,11 @@ def test_the_ahead_reward_also_charges_the_forward_agent_for_the_regions_ahead()
     np.testing.assert_array_equal(task.reward(np.array([0.2, 0.0, 0.2, 0.2])), [-1, 0, -1, -1])
     # behind is not ahead: as per_region
     np.testing.assert_array_equal(task.reward(np.array([0.0, 0.2, 0.0, 0.0])), [0, -1, 0, 0])
+    part = KheperaAvoidance(dataclasses.replace(cfg, ahead_weight=0.25))
+    np.testing.assert_array_equal(part.reward(np.array([0.0, 0.0, 0.2, 0.0])), [-0.25, 0, -1, 0])
+    np.testing.assert_array_equal(part.reward(np.array([0.2, 0.0, 0.2, 0.0])), [-1, 0, -1, 0])
+    with pytest.raises(Exception, match="ahead_weight"):
+        dataclasses.replace(cfg, ahead_weight=2.0).check("settings", 4)
     per_region = KheperaAvoidance(dataclasses.replace(cfg, reward="per_region"))
     np.testing.assert_array_equal(per_region.reward(np.array([0.0, 0.0, 0.2, 0.0])),
                                   [0, 0, -1, 0])  # fmt: skip
