@@ -281,6 +281,10 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_ahead": ("khepera_avoidance", {"reward": "ahead"}, {}),
     "default_ahead02": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.2}, {}),
     "default_ahead05": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.5}, {}),
+    # the circling cost fading as a side nears an obstacle (circling_clear): the pocket loops
+    # charge turn right in "front-left near", where turning right is the way away
+    "default_circ_clear15": ("khepera_avoidance", {"circling_clear": 0.15}, {}),
+    "default_circ_clear30": ("khepera_avoidance", {"circling_clear": 0.3}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

@@ -129,6 +129,10 @@ class KheperaTaskConfig:
     #: way of the average: a rule that already steers out of the loop (straight, or the other
     #: way) is not charged for the turns before it. False: every step while the average turns.
     circling_gate: bool = False
+    #: The circling cost fades as a side region (the regions nearest 90 degrees left and
+    #: right) nears an obstacle: times max(0, 1 - the nearer side's reading / circling_clear),
+    #: so that a turn away from what is beside the robot is not charged. 0: off.
+    circling_clear: float = 0.0
     #: The averaged turn T (above, with circling_decay) is also the learner's last input,
     #: after the regions: a policy that knows it has been turning one way for seconds can
     #: learn to stop, and still does so frozen (the learner needs one more input).
@@ -189,6 +193,9 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.ahead_weight: must be in [0, 1], got {self.ahead_weight}")
         if not self.circling >= 0.0:
             raise ConfigError(f"{path}.circling: must be >= 0, got {self.circling}")
+        if not 0.0 <= self.circling_clear <= 1.0:
+            raise ConfigError(f"{path}.circling_clear: must be in [0, 1], "
+                              f"got {self.circling_clear}")  # fmt: skip
         if not 0.0 <= self.progress_clear <= 1.0:
             raise ConfigError(f"{path}.progress_clear: must be in [0, 1], "
                               f"got {self.progress_clear}")  # fmt: skip
@@ -278,8 +285,12 @@ class KheperaAvoidance:
             r += bonus
         if self.cfg.circling > 0.0:  # observe() keeps the average
             side = self._left if self._turn > 0.0 else self._right
+            cost = self.cfg.circling * abs(self._turn)
+            if self.cfg.circling_clear > 0.0:
+                nearer = max(regions[self._left], regions[self._right])
+                cost *= max(0.0, 1.0 - nearer / self.cfg.circling_clear)
             if not self.cfg.circling_gate or (right - left) * self._turn > 0.0:
-                r[side] -= self.cfg.circling * abs(self._turn)
+                r[side] -= cost
         if self.cfg.stall > 0.0 and self._measured is not None:
             commanded = (self._last_wheels[0] + self._last_wheels[1]) / 2.0
             made = (self._measured[0] + self._measured[1]) / 2.0

@@ -260,6 +260,22 @@ def test_the_gated_circling_cost_spares_a_step_that_steers_out_of_the_loop() -> 
     assert ungated.reward(x)[3] < -0.2
 
 
+def test_the_circling_cost_fades_as_a_side_nears_with_circling_clear() -> None:
+    cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.9, circling_clear=0.2,
+                            max_wheel_speed=0.1, output_scale=1.0,
+                            regions_deg=(0.0, 180.0, 45.0, -45.0))  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    for _ in range(60):  # a right turn kept up in the open: charged in full
+        x = task.observe(KheperaObservation(np.zeros(9), np.array([0.08, 0.02])))
+    np.testing.assert_allclose(task.reward(x), [0.0, 0.0, 0.0, -0.3], atol=1e-3)
+    # front-left at half the level: half the cost; at the level (a collision there): none
+    np.testing.assert_allclose(task.reward(np.array([0.0, 0.0, 0.1, 0.0]))[3], -0.15, atol=1e-3)
+    np.testing.assert_allclose(task.reward(np.array([0.0, 0.0, 0.0, 0.1]))[3], -0.15, atol=1e-3)
+    np.testing.assert_array_equal(task.reward(np.array([0.0, 0.0, 0.2, 0.0])), [0, 0, -1, 0])
+    with pytest.raises(Exception, match="circling_clear"):
+        dataclasses.replace(cfg, circling_clear=1.5).check("settings", 4)
+
+
 def test_the_turn_input_is_the_averaged_turn_after_the_regions() -> None:
     cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.5, turn_input=True,
                             max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip
