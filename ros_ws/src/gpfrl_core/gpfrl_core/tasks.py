@@ -101,8 +101,8 @@ class KheperaTaskConfig:
     threshold: float = 0.15
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides; ahead: per_region, and the agent of the region
-    #: nearest ahead also gets -1 when a region ahead of the robot (within 90 degrees of
-    #: forward) collides: driving on closes on what is ahead to the sides too.
+    #: nearest ahead also gets -ahead_weight when a region ahead of the robot (within 90
+    #: degrees of forward) collides: driving on closes on what is ahead to the sides too.
     reward: str = field(default="per_region", metadata=choices("per_region", "shared", "ahead"))
     #: With reward: ahead, what the forward agent pays for a collision ahead to a side (1: as
     #: for its own region's).
