@@ -62,6 +62,7 @@ character (that world's seed and start pose); the policies are kept under ``OUT/
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import math
 import os
@@ -290,6 +291,13 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
 TUNE_SEEDS = range(0, 100)
 EVAL_SEEDS = range(1000, 2000)
 SPLITS = {"tune": TUNE_SEEDS, "eval": EVAL_SEEDS}
+
+
+def require_tuning_seed(parser: argparse.ArgumentParser, seed: int) -> None:
+    """Exit through ``parser`` unless ``seed`` is a tuning seed (the diagnostics that trace one
+    run read only worlds and learners of the tuning split)."""
+    if seed not in TUNE_SEEDS:
+        parser.error(f"--seed: a tuning seed ({TUNE_SEEDS.start}-{TUNE_SEEDS[-1]}), got {seed}")
 
 
 def variant_task_file(name: str) -> TaskFile:

@@ -24,8 +24,8 @@ from benchmarks import common
 from benchmarks.khepera_learning import (
     PERIOD,
     TRIED,
-    TUNE_SEEDS,
     VARIANTS,
+    require_tuning_seed,
     resolve_world,
     start_pose,
     variant_task_file,
@@ -107,9 +107,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the character run frozen in (cluttered)")
     parser.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
     args = parser.parse_args(argv)
-    if args.seed not in TUNE_SEEDS:
-        parser.error(f"--seed: a tuning seed ({TUNE_SEEDS.start}-{TUNE_SEEDS[-1]}), got "
-                     f"{args.seed}")  # fmt: skip
+    require_tuning_seed(parser, args.seed)
     if args.minutes < 1:
         parser.error("--minutes must be at least 1")
     params = {"variant": args.variant, "source": args.source, "target": args.target,

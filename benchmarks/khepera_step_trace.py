@@ -26,9 +26,9 @@ from benchmarks import common
 from benchmarks.khepera_learning import (
     PERIOD,
     TRIED,
-    TUNE_SEEDS,
     VARIANTS,
     draw_world,
+    require_tuning_seed,
     resolve_world,
     start_pose,
     variant_task_file,
@@ -61,8 +61,8 @@ def trace(variant: str, world: str, seed: int, start_s: float, end_s: float,
             "ring": np.round(np.asarray(loop.published.proximity[: task.n_sensors]), 3).tolist(),
             "regions": np.round(np.asarray(learner.state.x), 4).tolist(),
             "P": np.round(np.asarray(learner.P), 3).tolist(),
-            "wheels": np.round(np.asarray(task._last_wheels), 4).tolist(),
-            "turn_average": round(float(task._turn), 4),
+            "wheels": np.round(task.last_command, 4).tolist(),
+            "turn_average": round(task.averaged_turn, 4),
             "rule": labels[j], "rule_share": round(float(M[j] / M.sum()), 3),
         })  # fmt: skip
     return rows
@@ -108,9 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--end", type=float, default=252.0, help="window end, s (252)")
     parser.add_argument("--every", type=int, default=4, help="a row every N steps (4: 0.2 s)")
     args = parser.parse_args(argv)
-    if args.seed not in TUNE_SEEDS:
-        parser.error(f"--seed: a tuning seed ({TUNE_SEEDS.start}-{TUNE_SEEDS[-1]}), got "
-                     f"{args.seed}")  # fmt: skip
+    require_tuning_seed(parser, args.seed)
     if not 0.0 <= args.start < args.end <= 3600.0:
         parser.error(f"--start and --end: 0 <= start < end <= 3600 s, got {args.start} and "
                      f"{args.end}")  # fmt: skip

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from gpfrl_core.actor import clamp
 from gpfrl_core.jit import kernel
 
 NOISE_NONE = 0  # appendix D: no exploration noise
@@ -54,12 +55,7 @@ def noise_width(kind: int, p: float, P: float, sigma0: float, baseline: float = 
 def noise(sigma: float, z: float, scale: float, clip: float) -> float:
     """Eq. 5.7: ``eta = scale * sigma * z`` for a standard normal ``z``, limited to +-``clip``
     (appendix A clips at 1; appendix B's scale is 1/10)."""
-    eta = scale * sigma * z
-    if eta > clip:
-        return clip
-    if eta < -clip:
-        return -clip
-    return eta
+    return clamp(scale * sigma * z, -clip, clip)
 
 
 @kernel
@@ -70,8 +66,4 @@ def correlated(previous: float, fresh: float, correlation: float, clip: float) -
     if correlation == 0.0:
         return fresh
     eta = correlation * previous + math.sqrt(1.0 - correlation * correlation) * fresh
-    if eta > clip:
-        return clip
-    if eta < -clip:
-        return -clip
-    return eta
+    return clamp(eta, -clip, clip)

@@ -252,6 +252,17 @@ class KheperaAvoidance:
     def n_sensors(self) -> int:
         return self.weights.shape[1]
 
+    @property
+    def last_command(self) -> NDArray[np.float64]:
+        """The last wheel speeds [left, right] (m/s) :meth:`wheel_speeds` gave (a copy)."""
+        return self._last_wheels.copy()
+
+    @property
+    def averaged_turn(self) -> float:
+        """T, the circling term's averaged signed turn (positive to the left; see
+        ``circling``), as :meth:`observe` last updated it."""
+        return self._turn
+
     def inputs(self, proximity: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.3 (or the weighted maximum of ``clustering: max``): region readings from the
         normalised ring readings (the first n_sensors)."""
