@@ -10,13 +10,14 @@ ARGS ?=
 
 VENV_STAMP := .venv/.installed
 BUILD_STAMP := ros_ws/install/.built
+JS_STAMP := tests/js/node_modules/.installed
 # The list of source files is a prerequisite too, so that a deleted or renamed file rebuilds.
 SRC_LIST := .cache/make/src-files
 # What colcon installs: everything under ros_ws/src but the tests and Python/numba caches.
-SRC_FILES := $(shell find ros_ws/src -type f -not -path '*/test/*' -not -path '*/__pycache__/*' \
+SRC_FILES := $(shell find ros_ws/src ros_ws/pip_only -type f -not -path '*/test/*' -not -path '*/__pycache__/*' \
                 -not -name '*.pyc' -not -path '*.egg-info/*' 2>/dev/null | LC_ALL=C sort)
 
-.PHONY: venv build test lint demo robot bench constraints clean distclean FORCE
+.PHONY: venv build test js lint demo robot bench constraints clean distclean FORCE
 
 venv: $(VENV_STAMP)
 
@@ -43,14 +44,26 @@ build: $(BUILD_STAMP)
 # earlier build installed, so a module deleted from the sources would otherwise stay importable. No
 # --symlink-install: the tests then exercise the installed files, and a change reaches them
 # through this rule, which reruns whenever a file under ros_ws/src (tests aside) changes.
+# ros_ws/pip_only holds stand-ins for standard interfaces that have no wheel (tf2_msgs): built
+# only when the underlay lacks the package, so a ROS install keeps its own (docs/building.md).
 $(BUILD_STAMP): $(VENV_STAMP) $(SRC_LIST) $(SRC_FILES)
 	rm -rf ros_ws/build ros_ws/install
 	source tools/env.sh --underlay && cd ros_ws && \
-	  colcon --log-base log build --base-paths src --build-base build --install-base install
+	  paths="src $$(python ../tools/underlay-gaps.py pip_only)" && \
+	  colcon --log-base log build --base-paths $$paths --build-base build --install-base install
 	touch $@
 
-test: $(BUILD_STAMP)
+test: $(BUILD_STAMP) $(JS_STAMP)
 	tools/run-tests $(ARGS)
+
+# Foxglove's JavaScript libraries, pinned in tests/js/package-lock.json, for the test that decodes
+# a recording as Foxglove does (tests/test_khepera_graph.py); installed before the tests, which
+# run without a network. Without npm the test says it is skipped.
+js: $(JS_STAMP)
+
+$(JS_STAMP): tests/js/package.json tests/js/package-lock.json
+	if command -v npm > /dev/null; then npm ci --prefix tests/js --no-audit --no-fund && touch $@; \
+	else echo "make: npm not found: the JavaScript decoding test will be skipped"; fi
 
 lint: $(VENV_STAMP)
 	.venv/bin/ruff check .
@@ -58,8 +71,11 @@ lint: $(VENV_STAMP)
 # The main job: the simulated Khepera, the driver, the learner and the recorder, in a network
 # namespace of their own; results under runs/khepera-<time>/ (ARGS='--minutes 3 --seed 1').
 # ARGS='--task cartpole' or '--task dc_motor': the plant graph, results under runs/<task>-<time>/.
+# ARGS='--live': in real time with the live view (Foxglove, ws://localhost:8765) until Ctrl-C, on
+# this machine's network so that the view is reachable (DDS still limited to localhost).
 demo: $(BUILD_STAMP)
-	tools/isolated python -m gpfrl_bringup.khepera_demo $(ARGS)
+	tools/isolated $(if $(filter --live,$(ARGS)),--host-network) \
+	  python -m gpfrl_bringup.khepera_demo $(ARGS)
 
 # The real robot (pip path, where ros2 launch does not exist): the khepera_real graph, DDS
 # discovery limited to this host; results under runs/robot-<time>/ (ARGS='--port /dev/rfcomm0

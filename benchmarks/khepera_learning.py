@@ -75,6 +75,7 @@ import numpy as np
 
 from benchmarks import common
 from benchmarks import khepera_scoring as scoring
+from gpfrl_bringup import figures
 from gpfrl_bringup.in_process import GraphSettings, KheperaInProcess
 from gpfrl_core.learner import GPFRL
 from gpfrl_core.tasks import TaskFile, load_task_file, shipped_task_file
@@ -383,37 +384,13 @@ def run(variant: str, world: str, seed: int, minutes: float, random_start: bool 
     }  # fmt: skip
 
 
-def draw_world(ax: Any, world: World) -> None:
-    """The world's walls and obstacles on ``ax`` (metres, equal aspect)."""
-    plt = common.pyplot()
-    for x1, y1, x2, y2 in world.segments:
-        ax.plot([x1, x2], [y1, y2], color="k", lw=1.0)
-    for cx, cy, r in world.circles:
-        ax.add_patch(plt.Circle((cx, cy), r, color="k"))
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-
-
 def draw_path(ax: Any, r: dict[str, Any]) -> Any:
-    """Run ``r``'s path coloured by time, its start (a circle the body's size and a tick for
-    the heading) and its collisions (red crosses); returns the path's line collection."""
-    from matplotlib.collections import LineCollection
-
-    plt = common.pyplot()
+    """Run ``r``'s path coloured by time, its start and its collisions
+    (:func:`gpfrl_bringup.figures.draw_path`); returns the path's line collection."""
     xy = np.asarray(r["path"])
-    t = np.arange(len(xy)) * r["path_period_s"] / 60.0
-    segments = np.stack([xy[:-1], xy[1:]], axis=1)
-    lines = LineCollection(segments, cmap="viridis", linewidths=1.0)
-    lines.set_array(t[1:])
-    lines.set_clim(0.0, max(t[-1], 1e-9))
-    ax.add_collection(lines)
-    x, y, yaw = r["start"]
-    ax.add_patch(plt.Circle((x, y), 0.0674, fill=False, color="tab:blue", lw=1.0))
-    ax.plot([x, x + 0.1 * math.cos(yaw)], [y, y + 0.1 * math.sin(yaw)], color="tab:blue")
-    pts = np.asarray(r["score"]["collision_points"]).reshape(-1, 2)
-    ax.plot(pts[:, 0], pts[:, 1], "x", color="tab:red", ms=5, mew=1.5)
-    return lines
+    minutes = np.arange(len(xy)) * r["path_period_s"] / 60.0
+    hits = np.asarray(r["score"]["collision_points"]).reshape(-1, 2)
+    return figures.draw_path(ax, xy, minutes, tuple(r["start"]), hits)
 
 
 def _failed_how(r: dict[str, Any]) -> str:
@@ -464,7 +441,7 @@ def plot_paths(path: Any, runs: list[dict[str, Any]], variants: list[str],
                     ax.set_title(f"{v}, {c}: no {'passing' if k == 0 else 'failing'} run",
                                  fontsize=7)  # fmt: skip
                     continue
-                draw_world(ax, resolve_world(r["world"]))
+                figures.draw_world(ax, resolve_world(r["world"]))
                 lines = draw_path(ax, r)
                 verdict = "passes" if r["score"]["passed"] else f"fails: {_failed_how(r)}"
                 ax.set_title(f"{v}, {r['world']}, seed {r['seed']}\n{verdict}", fontsize=7)

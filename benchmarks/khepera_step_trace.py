@@ -27,13 +27,13 @@ from benchmarks.khepera_learning import (
     PERIOD,
     TRIED,
     VARIANTS,
-    draw_world,
     require_tuning_seed,
     resolve_world,
     start_pose,
     variant_task_file,
 )
 from benchmarks.khepera_rule_trace import rule_labels
+from gpfrl_bringup import figures
 from gpfrl_bringup.in_process import KheperaInProcess
 from gpfrl_sim.khepera import worldgen
 
@@ -73,7 +73,7 @@ def plot(path: Any, world: str, rows: list[dict[str, Any]], agents: list[str],
     plt = common.pyplot()
     fig = plt.figure(figsize=(12, 5.5))
     ax = fig.add_subplot(1, 2, 1)
-    draw_world(ax, resolve_world(world))
+    figures.draw_world(ax, resolve_world(world))
     xy = np.array([r["pose"][:2] for r in rows])
     t = np.array([r["t"] for r in rows])
     line = ax.scatter(xy[:, 0], xy[:, 1], c=t, s=6, cmap="viridis")

@@ -28,15 +28,19 @@ RUN apt-get update \
         ros-jazzy-diagnostic-msgs \
         ros-jazzy-geometry-msgs \
         ros-jazzy-launch-ros \
+        ros-jazzy-nav-msgs \
         ros-jazzy-rosbag2-storage-mcap \
         ros-jazzy-sensor-msgs \
+        ros-jazzy-tf2-msgs \
+        ros-jazzy-visualization-msgs \
     && rm -rf /var/lib/apt/lists/*
 
 # What Ubuntu does not package, pinned as in requirements.txt / constraints.txt: the MCAP
-# writer of the recorder and player; gymnasium for the environments of package gpfrl_gym (no
+# writer of the recorder and player; Foxglove's SDK for the live view (foxglove_live); gymnasium for the environments of package gpfrl_gym (no
 # node imports it), with what it pulls in (Ubuntu's typing-extensions is older than it needs).
 RUN pip install --no-cache-dir --break-system-packages \
         mcap==1.6.0 \
+        foxglove-sdk==0.30.3 \
         lz4==4.4.5 \
         zstandard==0.26.0 \
         gymnasium==1.4.0 \
@@ -45,6 +49,8 @@ RUN pip install --no-cache-dir --break-system-packages \
         typing-extensions==4.16.0
 
 WORKDIR /ws
+# (ros_ws/pip_only is not copied: its stand-ins are for machines without ROS; tf2_msgs is the
+# image's own.)
 COPY ros_ws/src src
 # The interface package (khepera_msgs: ament_cmake + rosidl) builds with the base image's
 # ament_cmake, rosidl generators, cmake and compiler; the other packages are ament_python.

@@ -66,6 +66,7 @@ class KheperaPeer(RobotSide):
         self.timestamp = 0
         self.speeds: tuple[int, int] | None = None  # None: report the last D command
         self.wheels = (0, 0)  # the last D command
+        self.positions = (0, 0)  # the encoder counts an R reports
         self.received: list[bytes] = []  # every command line, without its terminator
         self.received_at: list[float] = []  # time.monotonic() when each line arrived
         self.script: Script | None = None
@@ -163,7 +164,7 @@ class KheperaPeer(RobotSide):
         if command.letter == "B":
             return format_reply("b", *self.firmware)
         if command.letter == "R":
-            return format_reply("r", 0, 0)
+            return format_reply("r", *self.positions)
         return format_reply(command.letter)  # D, A: acknowledged
 
     def handle(self, line: bytes) -> bytes:

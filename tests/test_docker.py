@@ -28,6 +28,7 @@ APT_OF_KEY: dict[str, str | None] = {
     "python3-matplotlib": "python3-matplotlib",
     "python3-mcap-pip": "mcap",  # from PyPI, pinned
     "python3-gymnasium-pip": "gymnasium",  # from PyPI, pinned (package gpfrl_gym only)
+    "python3-foxglove-sdk-pip": "foxglove-sdk",  # from PyPI, pinned (the live view)
     "rclpy": None,
     "rcl_interfaces": None,
     "ament_index_python": None,
@@ -42,6 +43,10 @@ APT_OF_KEY: dict[str, str | None] = {
     "sensor_msgs": "ros-jazzy-sensor-msgs",
     "geometry_msgs": "ros-jazzy-geometry-msgs",
     "diagnostic_msgs": "ros-jazzy-diagnostic-msgs",
+    "nav_msgs": "ros-jazzy-nav-msgs",
+    "visualization_msgs": "ros-jazzy-visualization-msgs",
+    # the standard package on a ROS install; ros_ws/pip_only/tf2_msgs stands in on the pip path
+    "tf2_msgs": "ros-jazzy-tf2-msgs",
     "gpfrl_core": "workspace",
     "gpfrl_ros": "workspace",
     "khepera3": "workspace",

@@ -56,8 +56,9 @@ def test_the_demo_runs_the_simulated_graph(demo_run) -> None:
         "khepera_sim",
         "khepera_driver",
         "gpfrl_node",
+        "robot_markers",
         "mcap_recorder",
-    }
+    }  # (foxglove_live only with --live)
     assert {p.stem for p in (out / "logs").glob("*.log")} == {n.name for n in nodes}
     for n in nodes:
         assert _node_parameters(out, n.name) == dict(n.parameters), n.name
@@ -142,6 +143,128 @@ def test_the_recording_opens_and_every_message_decodes(demo_run) -> None:
                 counts[channel.topic] = counts.get(channel.topic, 0) + 1
     for topic in ("/ir/proximity", "/wheel_cmd", "/sim/pose", "/gpfrl/probabilities"):
         assert counts.get(topic, 0) >= 100, counts
+
+
+def test_the_recording_holds_odometry_and_the_frames(demo_run) -> None:
+    """odom, /tf (odom -> base_link from the driver, map -> odom from the simulator's truth) and
+    /tf_static (base_link -> ir_<sensor> at the documented poses) are recorded; odom composed
+    with map -> odom is the true pose (sim/pose) the robot had, and while the robot has not yet
+    touched anything map -> odom stays near the identity (odometry and simulator agree)."""
+    import math
+
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from gpfrl_bringup.recorder import message_class
+    from gpfrl_ros.frames import compose, quaternion_yaw
+    from khepera3 import robot
+
+    out, _ = demo_run
+    odom: list = []
+    tf: dict[tuple[str, str], list] = {}
+    static: list = []
+    truth: list[tuple[float, float, float]] = []
+    collisions: list[tuple[int, int]] = []  # (log time, count)
+    stamps: dict[str, set[int]] = {"/sim/pose": set(), "/ir/proximity": set(), "/odom": set()}
+    log_times: list[int] = []
+    for path in sorted((out / "recording").glob("*.mcap")):
+        with path.open("rb") as f:
+            for schema, channel, message in make_reader(f).iter_messages(
+                topics=["/odom", "/tf", "/tf_static", "/sim/pose", "/sim/collisions",
+                        "/ir/proximity"]
+            ):
+                msg = deserialize_message(message.data, message_class(schema.name))
+                log_times.append(message.log_time)
+                if channel.topic in stamps:
+                    h = msg.header.stamp
+                    stamps[channel.topic].add(h.sec * 10**9 + h.nanosec)
+                if channel.topic == "/odom":
+                    odom.append((message.log_time, msg))
+                elif channel.topic == "/tf":
+                    for t in msg.transforms:
+                        tf.setdefault((t.header.frame_id, t.child_frame_id), []).append(t)
+                elif channel.topic == "/tf_static":
+                    static.extend(msg.transforms)
+                elif channel.topic == "/sim/pose":
+                    p = msg.pose
+                    truth.append((p.position.x, p.position.y, quaternion_yaw(p.orientation)))
+                elif channel.topic == "/sim/collisions":
+                    collisions.append((message.log_time, msg.data))
+    # one time base, the simulator's (sim_time): each reading and odometry is stamped with the
+    # simulated time of the step it was taken at, and the log times are simulated time too
+    assert stamps["/ir/proximity"] <= stamps["/sim/pose"]
+    assert stamps["/odom"] <= stamps["/sim/pose"]
+    assert max(log_times) <= max(stamps["/sim/pose"]) + 10**9 < 3600 * 10**9
+    assert len(odom) > 1000 and set(tf) == {("odom", "base_link"), ("map", "odom")}
+    # one odom -> base_link for each odom (those published before the recorder subscribed aside)
+    assert len(tf["odom", "base_link"]) == pytest.approx(len(odom), rel=0.01)
+    frames = {t.child_frame_id: t for t in static}
+    assert set(frames) == {f"ir_{name}" for name in robot.IR_NAMES}
+    fl = frames["ir_front_left"].transform
+    assert (fl.translation.x, fl.translation.y) == pytest.approx((0.0656, 0.0155))
+    assert math.degrees(quaternion_yaw(fl.rotation)) == pytest.approx(13.3)
+
+    def stamp(msg) -> tuple[int, int]:
+        return msg.header.stamp.sec, msg.header.stamp.nanosec
+
+    map_odom = {stamp(t): t.transform for t in tf["map", "odom"]}
+    first_contact = next((at for at, n in collisions if n > 0), math.inf)
+    placed, offsets, start = [], [], None  # offsets: how far map -> odom moved from its start
+    for at, msg in odom:
+        m = map_odom.get(stamp(msg))
+        if m is None:
+            continue
+        p = msg.pose.pose
+        estimate = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
+        correction = (m.translation.x, m.translation.y, quaternion_yaw(m.rotation))
+        start = start or correction  # the world's start pose: odom's origin in map
+        offsets.append((at, math.dist(correction[:2], start[:2])))
+        placed.append(compose(correction, estimate))
+    assert len(placed) >= 0.9 * len(odom)
+    # each corrected estimate is a pose the simulator published (the truth at that step)
+    poses = np.array(truth)
+    for x, y, yaw in placed[:: max(1, len(placed) // 50)]:
+        i = np.argmin(np.hypot(poses[:, 0] - x, poses[:, 1] - y))
+        assert math.hypot(poses[i, 0] - x, poses[i, 1] - y) < 1e-6
+        assert math.cos(poses[i, 2] - yaw) == pytest.approx(1.0, abs=1e-9)
+    free = max((d for at, d in offsets if at < first_contact), default=0.0)
+    drift = max(d for _, d in offsets)
+    print(f"map -> odom moved at most {free * 1000:.2f} mm before the first contact, "
+          f"{drift * 1000:.1f} mm over the run")
+    assert free < 0.005  # encoder counts are whole pulses: the two agree to millimetres
+
+
+def test_foxglove_javascript_libraries_decode_the_recording(demo_run) -> None:
+    """Foxglove's own JavaScript libraries (@mcap/core, @foxglove/rosmsg,
+    @foxglove/rosmsg2-serialization: tests/js) decode every message of the recording from its
+    schemas alone, odom, /tf and /tf_static among them, with base_link -> ir_front_left at the
+    sensor's documented pose (65.6 mm ahead, 15.5 mm left, turned 13.3 degrees left)."""
+    import math
+    import shutil
+
+    script = Path(__file__).parent / "js" / "decode_recording.mjs"
+    if shutil.which("node") is None or not (script.parent / "node_modules").is_dir():
+        pytest.skip("Node.js or tests/js/node_modules missing (make js installs them)")
+    out, _ = demo_run
+    files = sorted(str(p) for p in (out / "recording").glob("*.mcap"))
+    proc = subprocess.run(["node", str(script), *files], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr or proc.stdout[-2000:]
+    result = json.loads(proc.stdout)
+    topics = result["topics"]
+    assert all(t["failed"] == 0 for t in topics.values()), topics
+    assert topics["/odom"]["schema"] == "nav_msgs/msg/Odometry"
+    assert topics["/odom"]["decoded"] > 1000
+    assert topics["/tf"]["schema"] == topics["/tf_static"]["schema"] == "tf2_msgs/msg/TFMessage"
+    assert set(result["tf"]) == {"odom -> base_link", "map -> odom"}
+    front_left = [t for t in result["tf_static"] if t["child"] == "ir_front_left"]
+    assert len(front_left) == 1 and front_left[0]["parent"] == "base_link"
+    t, q = front_left[0]["translation"], front_left[0]["rotation"]
+    assert (t["x"], t["y"], t["z"]) == pytest.approx((0.0656, 0.0155, 0.0))
+    yaw = math.degrees(2 * math.atan2(q["z"], q["w"]))
+    assert yaw == pytest.approx(13.3) and q["x"] == q["y"] == 0
+    odom = result["odom"]
+    assert (odom["frame"], odom["child"]) == ("odom", "base_link") and len(odom["covariance"]) == 36
 
 
 def _plant_run(out: Path, *args: str) -> dict:

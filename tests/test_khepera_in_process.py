@@ -113,8 +113,9 @@ def test_the_loop_and_the_graph_take_the_same_path(demo_run: Path) -> None:
     # the demo's own check that it stayed on the seed's path (the driver's counters)
     assert summary["lockstep_timeouts"] == summary["watchdog_stops"] == 0, summary
     assert summary["timeouts"] == summary["retries"] == 0, summary
-    # every command answered its own reading, within the lock-step's command_timeout
-    assert 0.0 < summary["reading_age_ms"]["mean"] <= summary["reading_age_ms"]["max"] < 5000.0
+    # (every command answered its own reading within command_timeout: no lockstep timeouts
+    # above; the graph runs on simulated time, so no reading ages in wall-clock ms)
+    assert summary["reading_age_ms"] is None
 
 
 def started_with(spec: NodeSpec) -> dict[str, Any]:

@@ -32,13 +32,15 @@ BUILTIN = {"use_sim_time", "start_type_description_service"}
 
 def _test_values(tmp: Path) -> dict[str, Any]:
     """Argument values that keep a graph here: no real port, nothing written outside tmp, the
-    recorder on."""
+    recorder and the live view on."""
     return {
         "port_link": str(tmp / "khepera3_sim"),
         "port": str(tmp / "absent"),
         "policy_file": str(tmp / "policy.npz"),
         "output": str(tmp / "rec"),
         "record": True,
+        "live": True,  # the live view too, on a free port
+        "live_port": 0,
     }
 
 
@@ -90,6 +92,9 @@ def test_every_graph_node_is_installed_with_its_parameter_file_and_parameters() 
             assert share.read_bytes() == _param_file(n.package, n.param_file).read_bytes()
             in_file = _file_values(n.package, n.param_file)
             for key, value in n.parameters.items():
+                if key == "use_sim_time":  # every rclpy node has it (not in the node's file)
+                    assert type(value) is bool, f"{graph}: {n.name}.use_sim_time = {value!r}"
+                    continue
                 assert key in in_file, f"{graph}: {n.name} has no parameter {key}"
                 kind = type(in_file[key])
                 ok = type(value) is kind or (kind is float and type(value) is int)
@@ -250,14 +255,21 @@ def _remote_parameters(client_node: Any, node: str) -> dict[str, Any]:
     return out
 
 
+def mine_of(executable: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The overrides a node started alone gets: the live view's `port` is a TCP port, not the
+    driver's serial one (a free one, 0)."""
+    return {**overrides, "port": 0} if executable == "foxglove_live" else overrides
+
+
 def _check_every_node_without_files(node_factory, ros_process, tmp_path) -> None:
     ns = f"/p{uuid.uuid4().hex[:8]}"
     overrides = _test_values(tmp_path)
     procs = {}
     for executable, (package, _, file) in NODES.items():
         args = ["--ros-args", "-r", f"__ns:={ns}"]
-        for key in set(overrides) & set(_file_values(package, file)):
-            args += ["-p", f"{key}:={overrides[key]}"]
+        mine = mine_of(executable, overrides)
+        for key in set(mine) & set(_file_values(package, file)):
+            args += ["-p", f"{key}:={mine[key]}"]
         procs[executable] = ros_process(INSTALL / package / "lib" / package / executable, *args)
     client = node_factory("param_probe")
     for executable, (package, node, file) in NODES.items():
@@ -267,7 +279,7 @@ def _check_every_node_without_files(node_factory, ros_process, tmp_path) -> None
         # the file names every declared parameter (use_sim_time aside), and no other
         assert set(declared) - BUILTIN == set(in_file), executable
         for key, value in in_file.items():
-            if key not in overrides:  # the file's value is the node's default
+            if key not in mine_of(executable, overrides):  # the file's value: the default
                 assert _same(declared[key], value), f"{executable}: {key}: {declared[key]!r}"
     for executable, proc in procs.items():
         assert proc.stop() == 0, executable  # SIGINT: exit 0

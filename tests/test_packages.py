@@ -35,6 +35,8 @@ KEY_OF_MODULE = {
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "rosbags": "python3-rosbags-pip",
+    "foxglove": "python3-foxglove-sdk-pip",
+    "websockets": "python3-websockets-pip",
 }
 MODULE_OF_KEY = {key: module for module, key in KEY_OF_MODULE.items()}
 # launch and launch_ros come with a ROS 2 install only (they are not on PyPI).
@@ -214,3 +216,33 @@ def test_interface_packages_install_their_messages(package, tmp_path):
                          capture_output=True, text=True)  # fmt: skip
     assert out.returncode == 0, out.stderr
     assert out.stdout.split()[-1] == str(len(names))
+
+
+#: The type hash of the standard tf2_msgs/msg/TFMessage in ROS 2 Jazzy (as the type description
+#: of the geometry2 package gives it): the stand-in must hash the same to match on the wire.
+TF_MESSAGE_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+
+
+def test_the_tf2_msgs_stand_in_is_the_standard_type(tmp_path):
+    """Where the stand-in was built (no tf2_msgs in the underlay: the pip path), its TFMessage
+    has the standard type hash; and the build picks a stand-in only when no prefix registers
+    the package."""
+    import os
+
+    gaps = REPO / "tools" / "underlay-gaps.py"
+    prefix = tmp_path / "prefix"
+    env = {**os.environ, "AMENT_PREFIX_PATH": str(prefix)}
+    run = [sys.executable, str(gaps), str(REPO / "ros_ws" / "pip_only")]
+    out = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [str(REPO / "ros_ws" / "pip_only" / "tf2_msgs")]
+    marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / "tf2_msgs"
+    marker.parent.mkdir(parents=True)
+    marker.write_text("")  # an underlay that has tf2_msgs: nothing to build
+    out = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == []
+
+    description = INSTALL / "tf2_msgs" / "share" / "tf2_msgs" / "msg" / "TFMessage.json"
+    if not description.exists():
+        pytest.skip("tf2_msgs comes from the underlay here (a ROS install)")
+    hashes = json.loads(description.read_text())["type_hashes"]
+    assert hashes[0] == {"type_name": "tf2_msgs/msg/TFMessage", "hash_string": TF_MESSAGE_HASH}

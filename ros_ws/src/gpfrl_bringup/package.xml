@@ -19,6 +19,9 @@
   <!-- mcap, the recorder's file format, is on PyPI only (requirements.txt pins it; on a ROS
        install: pip install mcap): rosdep's pip-only key. -->
   <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>khepera_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <!-- what the launch files and `make demo` start -->
@@ -30,6 +33,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-websockets-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

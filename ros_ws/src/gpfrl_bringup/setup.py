@@ -27,6 +27,8 @@ setup(
             "mcap_recover = gpfrl_bringup.recover:main",
             "mcap_info = gpfrl_bringup.info:main",
             "khepera_demo = gpfrl_bringup.khepera_demo:main",
+            "foxglove_live = gpfrl_bringup.foxglove_live:main",
+            "robot_markers = gpfrl_bringup.robot_markers:main",
         ]
     },
 )

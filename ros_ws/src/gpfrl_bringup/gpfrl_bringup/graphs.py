@@ -199,7 +199,10 @@ def khepera_sim() -> Graph:
     """The Khepera graph in the simulator (``make demo``'s): the simulated robot behind a
     pseudo-terminal, advancing one control period per sensor request; the real driver on it in
     lock-step with the learner (each reading waits for its command, so a run depends on its seed
-    only); the learner; the recorder."""
+    only); the learner; the robot's markers for a 3D view; the recorder; with ``live`` the live
+    view (``foxglove_live``). With ``sim_time`` the driver, the learner, the markers, the live
+    view and the recorder run on the simulator's clock (``/clock``): every stamp and the
+    recording's log times are simulated time."""
     return Graph(
         name="khepera_sim",
         summary="the graph of `make demo`",
@@ -220,26 +223,44 @@ def khepera_sim() -> Graph:
                 "retried N would advance the simulator twice)"),
             Arg("max_in_flight", 1, "driver requests on their way at once (free-running over a "
                 "slow link: 12; lock-step: 1)"),
+            Arg("sim_time", True, "true: the nodes on the simulator's clock (use_sim_time; the "
+                "driver stamps readings with the simulated time of the reply); false: the "
+                "wall clock, as on the robot"),
             _learning(True),
             _policy_file(TASK),
             Arg("task_file", "", "task file of the learner; empty: the shipped one"),
             *_record(True, "runs/recording"),
+            *_live(),
         ),
         nodes=(
-            RECORDER,
+            NodeSpec("gpfrl_bringup", "mcap_record", "mcap_recorder",
+                     {"output": "{output}", "use_sim_time": "{sim_time}"}, when="record"),
             NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
                 "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}",
-                "task_file": "{task_file}", "seed": "{seed}"}),
+                "task_file": "{task_file}", "seed": "{seed}", "use_sim_time": "{sim_time}"}),
             NodeSpec("gpfrl_sim", "khepera_sim", "khepera_sim", {
                 "world": "{world}", "port_link": "{port_link}", "seed": "{seed}",
                 "step_on_request": "{lockstep}", "control_period": 0.05,
                 "fault_latency": "{latency}", "fault_latency_jitter": "{jitter}"}),
+            NodeSpec("gpfrl_bringup", "robot_markers", "robot_markers",
+                     {"use_sim_time": "{sim_time}"}),
+            NodeSpec("gpfrl_bringup", "foxglove_live", "foxglove_live", {
+                "host": "{live_host}", "port": "{live_port}", "use_sim_time": "{sim_time}"},
+                when="live"),
+            # last: the run starts with it, once the others' topics are all recorded
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port_link}", "rate_hz": "{rate_hz}", "lockstep": "{lockstep}",
                 "command_timeout": "{command_timeout}", "request_timeout": "{request_timeout}",
-                "max_in_flight": "{max_in_flight}"}),
+                "max_in_flight": "{max_in_flight}", "use_sim_time": "{sim_time}"}),
         ),
     )  # fmt: skip
+
+
+def _live() -> tuple[Arg, Arg, Arg]:
+    return (Arg("live", False, "start the live view (foxglove_live: a Foxglove WebSocket "
+                "server)"),
+            Arg("live_host", "127.0.0.1", "address the live view listens on"),
+            Arg("live_port", 8765, "port of the live view"))  # fmt: skip
 
 
 def khepera_real() -> Graph:
@@ -265,12 +286,17 @@ def khepera_real() -> Graph:
             Arg("policy_file", "", "policy learned in the simulator (.npz); empty: "
                 f"$ROS_HOME/gpfrl/{TASK}_policy.npz"),
             *_record(True, "runs/real"),
+            *_live(),
         ),
         nodes=(
             RECORDER,
             NodeSpec("gpfrl_core", "gpfrl_node", "gpfrl_node", {
                 "task": TASK, "learning": "{learning}", "policy_file": "{policy_file}",
                 "max_wheel_speed": "{max_wheel_speed}"}),
+            NodeSpec("gpfrl_bringup", "robot_markers", "robot_markers"),
+            NodeSpec("gpfrl_bringup", "foxglove_live", "foxglove_live", {
+                "host": "{live_host}", "port": "{live_port}"}, when="live"),
+            # last: the robot moves once the others' topics are all recorded
             NodeSpec("khepera_driver", "khepera_driver", "khepera_driver", {
                 "port": "{port}", "max_wheel_speed": "{max_wheel_speed}",
                 "speed_factor": "{speed_factor}", "rate_hz": "{rate_hz}",

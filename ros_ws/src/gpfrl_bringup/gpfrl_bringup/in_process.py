@@ -70,6 +70,9 @@ class GraphSettings:
     rate_hz: float = 100.0  # (only paces the graph's driver: a loop step is one cycle)
     max_in_flight: int = 1  # lock-step: one request at a time
     speeds_every: int = 1
+    #: the graph's driver also reads R (odometry); the loop does not: an R changes nothing in
+    #: the simulator, so the run is the same without it
+    odometry: bool = False
 
 
 class ServerLink(KheperaCommands):
@@ -128,6 +131,12 @@ class _Published:
     def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
         self.wheels = np.asarray([left / WHEEL_RADIUS, right / WHEEL_RADIUS], dtype=np.float64)
         self.wheels_stamp = round(sent_at * 1e9)
+
+    def reading_received(self, ir: IrReply, sent_at: float) -> None:
+        pass  # the loop stamps by its own clock (the cycle's sent_at)
+
+    def publish_positions(self, left: int, right: int, sent_at: float) -> None:
+        pass  # (odometry is off in the loop)
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         self.proximity = ir_proximity(ir.values, self.full_scale)

@@ -26,7 +26,8 @@ driver's counters from its last ``diagnostics``: a reading the learner did not a
 simulator twice, so a run with any of them non-zero has left its seed's path (the demo warns);
 ``loop_rate_hz`` and ``round_trip_ms`` (the driver's), ``reading_age_ms`` (mean and max, from a
 reading's request to the publication of the command answering it, from the recorded
-``wheel_cmd``).
+``wheel_cmd``; only for ``--link bluetooth``, whose graph runs on the wall clock: the lock-step
+graph runs on the simulator's, ``sim_time``, and its stamps are simulated time).
 
 ``--task cartpole`` / ``--task dc_motor``: the plant graph (``plant.launch.py``): the plant in
 lock-step with the learner and the recorder, until a trial lasts ``--balance`` learning steps
@@ -79,10 +80,15 @@ TASKS = ("khepera", *graphs.PLANTS)
 LINKS: dict[str, dict[str, Any]] = {
     "lockstep": {},
     "bluetooth": {"lockstep": False, "latency": 0.12, "jitter": 0.03, "rate_hz": 20.0,
-                  "command_timeout": 0.5, "request_timeout": 0.25, "max_in_flight": 12},
+                  "command_timeout": 0.5, "request_timeout": 0.25, "max_in_flight": 12,
+                  "sim_time": False},  # the wall clock, as on the robot: reading ages in ms
 }
 #: the same link with the driver waiting for each reply (what pipelining is measured against)
 LINKS["bluetooth-stop-and-wait"] = {**LINKS["bluetooth"], "max_in_flight": 1}
+#: ``--live`` with the lock-step link: the simulator in real time instead, the driver
+#: free-running at 20 Hz over a fast link, on the simulator's clock (what a person watches)
+REAL_TIME = {"lockstep": False, "rate_hz": 20.0, "command_timeout": 0.5, "request_timeout": 0.25,
+             "max_in_flight": 1}  # fmt: skip
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -140,9 +146,10 @@ class Watch:
                 self.loop_rates.append(rate)
 
     @classmethod
-    def from_recording(cls, folder: Path) -> Watch:
+    def from_recording(cls, folder: Path, ages: bool = True) -> Watch:
         """The same from a recording, in the order the messages were published (their source
-        timestamps): what a monitor would have seen had it lost nothing."""
+        timestamps): what a monitor would have seen had it lost nothing. ``ages``: the
+        reading ages, which need the stamps on the wall clock (a graph without sim_time)."""
         from rclpy.serialization import deserialize_message
         from rclpy.time import Time
 
@@ -156,7 +163,7 @@ class Watch:
                 for channel, _, m in read_messages(f):
                     if channel.topic in WATCHED:
                         messages.append((m.publish_time, channel.topic, m.data))
-                    elif channel.topic == "/wheel_cmd":
+                    elif channel.topic == "/wheel_cmd" and ages:
                         msg = deserialize_message(m.data, message_class(WHEEL_COMMAND))
                         sent = Time.from_msg(msg.header.stamp).nanoseconds
                         if sent:  # its reading's request time -> when the command was published
@@ -187,7 +194,7 @@ def summarise(w: Watch, minutes: float) -> dict[str, Any]:
         dist_minute[min(int(t0 // 60.0), n_min - 1)] += step
     return {
         "sim_seconds": round(horizon, 3),
-        "minutes_asked": minutes,
+        "minutes_asked": minutes if math.isfinite(minutes) else None,  # None: until stopped
         "collisions_first_minute": per_minute[0],
         "collisions_last_minute": per_minute[-1],
         "collisions_per_minute": per_minute,
@@ -219,31 +226,34 @@ def _number(text: str | None) -> float | None:
 
 
 def plot(w: Watch, summary: dict[str, Any], path: Path) -> None:
-    import matplotlib
+    """The run (:func:`gpfrl_bringup.figures.plot_run`): the arena with the path and the
+    collisions, the collisions per minute, the reward; titled with world, seed, learner and
+    minutes."""
+    from gpfrl_bringup.figures import plot_run
+    from gpfrl_sim.khepera.world import load_world
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    p = summary["parameters"]
+    learner = "learning" if p["learning"] else "frozen"
+    title = (f"Khepera III in the simulator: world {p['world']}, seed {p['seed']}, learner "
+             f"{p['learner']} ({learner}; task file {p['task_file']})\n"
+             f"{summary['sim_seconds'] / 60.0:.1f} simulated minutes, "
+             f"{summary['distance_m']:.1f} m travelled, {summary['forward_m']:.1f} m forward")
+    plot_run(path, load_world(p["world"]), w.poses, w.collision_times,
+             summary["collisions_per_minute"], w.rewards, title)  # fmt: skip
 
-    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5))
-    per = summary["collisions_per_minute"]
-    a.bar(range(1, len(per) + 1), per, color="tab:red")
-    a.set_xlabel("simulated minute")
-    a.set_ylabel("collisions")
-    a.set_title(f"Khepera III in the simulator: {summary['distance_m']:.1f} m travelled, "
-                f"{summary['forward_m']:.1f} m forward")  # fmt: skip
-    if w.rewards:
-        t = [r[0] for r in w.rewards]
-        r = [r[1] for r in w.rewards]
-        k = max(1, len(r) // 200)
-        smooth = [sum(r[i : i + k]) / len(r[i : i + k]) for i in range(0, len(r), k)]
-        b.plot(t, r, color="tab:gray", lw=0.5, alpha=0.5, label="reward (mean over agents)")
-        b.plot(t[::k][: len(smooth)], smooth, color="tab:blue", label=f"mean of {k} steps")
-        b.legend(fontsize=8)
-    b.set_xlabel("simulated time (s)")
-    b.set_ylabel("reward")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+
+def plot_learned(policy: Path, params: dict[str, Any], path: Path) -> bool:
+    """The learned rule table (:func:`gpfrl_bringup.figures.plot_policy`) from the policy the
+    learner saved; False when there is none."""
+    from gpfrl_bringup.figures import plot_policy
+    from gpfrl_core import GPFRL
+
+    if not policy.is_file():
+        return False
+    learner = GPFRL.load(policy)
+    plot_policy(path, learner, f"learned rule table after {learner.steps} steps: world "
+                f"{params['world']}, seed {params['seed']}, learner {params['learner']}")
+    return True
 
 
 @dataclass
@@ -319,6 +329,17 @@ def plant_summary(w: PlantWatch, balance: int, max_trials: int) -> dict[str, Any
         "trials_to_learn": o.trials_to_learn,
         "steps_run": w.step,
     }
+
+
+def learner_name(task_file: str) -> str:
+    """The name of the learner a task file (empty: the shipped Khepera one) names: a shipped
+    configuration's name or a file's stem; "(inline)" for a mapping in the task file."""
+    from gpfrl_core.config import read_yaml_mapping
+    from gpfrl_core.tasks import task_file_path
+
+    learner = read_yaml_mapping(Path(task_file) if task_file else task_file_path(
+        "khepera_avoidance")).get("learner")
+    return Path(learner).stem if isinstance(learner, str) else "(inline)"
 
 
 def load_settings(task_file: str) -> Any:
@@ -489,7 +510,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", type=Path, default=None, help="results folder (runs/<task>-<time>)")
     p.add_argument("--no-record", action="store_true", help="do not record to MCAP")
     k = p.add_argument_group("khepera")
-    k.add_argument("--minutes", type=float, default=5.0, help="simulated minutes (5)")
+    k.add_argument("--minutes", type=float, default=None,
+                   help="simulated minutes (5; with --live: until Ctrl-C)")
     k.add_argument("--world", default="arena", help="world name or file (arena)")
     k.add_argument("--task-file", default="",
                    help="task file of the learner (khepera, dc_motor; the shipped one)")
@@ -508,6 +530,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                    help="start from this policy (.npz, copied into --out) instead of scratch")
     k.add_argument("--frozen", action="store_true",
                    help="learning off: only exploit --policy (a rehearsal for the robot)")
+    k.add_argument("--live", action="store_true",
+                   help="the live view: the graph in real time and foxglove_live serving it "
+                   "(Foxglove: Open connection > Foxglove WebSocket > ws://localhost:8765)")
+    k.add_argument("--live-host", default="127.0.0.1",
+                   help="address the live view listens on (127.0.0.1: this machine only)")
+    k.add_argument("--live-port", type=int, default=8765, help="port of the live view (8765)")
     plant = p.add_argument_group("cartpole, dc_motor")
     plant.add_argument(
         "--balance",
@@ -539,6 +567,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         p.error("--frozen needs --policy (a learned policy to exploit)")
     if args.policy is not None and not args.policy.is_file():
         p.error(f"--policy {args.policy}: no such file")
+    if args.minutes is None:
+        args.minutes = math.inf if args.live else 5.0
+    if args.live and args.task != "khepera":
+        p.error("--live is for the Khepera graph (--task khepera)")
+    if not 0 <= args.live_port <= 65535:
+        p.error("--live-port must be in [0, 65535]")
     if args.minutes <= 0 or args.rate <= 0 or min(args.balance, args.max_steps) < 0:
         p.error("--minutes and --rate must be > 0, --balance and --max-steps >= 0")
     if args.max_trials < 1:
@@ -570,11 +604,16 @@ def main(argv: list[str] | None = None) -> int:
     record = {"record": not args.no_record, "output": str(out.resolve() / "recording")}
     if args.task == "khepera":
         link_args = LINKS[args.link] if args.link != "lockstep" else {"rate_hz": args.rate}
+        if args.live:
+            link_args = {**(REAL_TIME if args.link == "lockstep" else link_args), "live": True,
+                         "live_host": args.live_host, "live_port": args.live_port}  # fmt: skip
         nodes = graphs.khepera_sim().resolve(
             world=args.world, port_link=str(link), seed=args.seed, policy_file=str(policy),
             task_file=args.task_file, learning=not args.frozen, **link_args,
             **record)  # fmt: skip
-        params = {"minutes": args.minutes, "world": args.world, "seed": args.seed,
+        params = {"minutes": args.minutes if math.isfinite(args.minutes) else "until stopped",
+                  "live": args.live, "world": args.world,
+                  "learner": learner_name(args.task_file), "seed": args.seed,
                   "task_file": args.task_file or "(shipped)", "link": args.link,
                   "driver_rate_hz": link_args["rate_hz"], "control_period_s": 0.05,
                   "policy": str(args.policy) if args.policy else "(scratch)",
@@ -612,6 +651,11 @@ def main(argv: list[str] | None = None) -> int:
         skip = tuple(MOTOR_UNRECORDED) if args.task == "dc_motor" else ()
         run.start(monitor, not args.no_record, before, skip)
         procs = run.procs
+        if args.live:
+            print(f"khepera_demo: live view at ws://{args.live_host}:{args.live_port} (Foxglove: "
+                  "Open connection > Foxglove WebSocket; layout docs/foxglove/gpfrl_khepera.json)"
+                  + ("" if math.isfinite(args.minutes) else "; Ctrl-C stops the graph"),
+                  flush=True)  # fmt: skip
         if khepera:
             goal = args.minutes * 60.0
             monitor.watch(lambda: watch.sim_time >= goal,
@@ -642,12 +686,15 @@ def main(argv: list[str] | None = None) -> int:
         code = run.stop() or code
     if args.task == "khepera":
         if not args.no_record:  # whole, where a monitor on a loaded machine may lose a pose
-            watch = Watch.from_recording(out / "recording")
+            sim_time = link_args.get("sim_time", True)  # stamps in simulated time: no ages
+            watch = Watch.from_recording(out / "recording", ages=not sim_time)
         figures_from = "monitor" if args.no_record else "recording"
         summary = {**summarise(watch, args.minutes), "figures_from": figures_from,
                    "parameters": params}  # fmt: skip
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         plot(watch, summary, out / "khepera_demo.png")
+        if plot_learned(policy, params, out / "khepera_policy.png"):
+            print(f"khepera_demo: the learned rule table in {out / 'khepera_policy.png'}")
         print(f"khepera_demo: {summary['sim_seconds']:.0f} simulated s; collisions per minute "
               f"{summary['collisions_per_minute']}; {summary['distance_m']} m travelled, "
               f"{summary['forward_m']} m forward; driver loop {summary['loop_rate_hz']} Hz, "

@@ -7,7 +7,11 @@ graph is polled, so late publishers are recorded too), with ``raw=True`` (the CD
 received) and the publishers' reliability and durability. A file holds the ``ros2`` profile,
 one ``ros2msg`` schema per type with its full definition (:mod:`gpfrl_bringup.mcap_schemas`),
 one ``cdr`` channel per topic with its ``offered_qos_profiles``, the messages (log time =
-receive time, publish time = source time), then statistics and summary.
+receive time, publish time = source time), then statistics and summary. With ``use_sim_time``
+the log time is the node's clock at receipt, the simulated time of ``/clock`` (as ``ros2 bag
+record --use-sim-time`` does), so that a recording of a simulated graph has one time base; the
+publish time stays the middleware's source time (wall clock). The recorder's own timers run on
+the steady clock.
 
 Files are ``<output>/<prefix>_<start time>_<index>.mcap``, rolled by size or age, and after
 :data:`MAX_CHUNKS_PER_FILE` chunks (so the memory of a week-long recording stays bounded).
@@ -40,10 +44,10 @@ from pathlib import Path
 from typing import Any
 
 from mcap.writer import CompressionType, Writer
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from gpfrl_bringup import mcap_io
 from gpfrl_bringup.mcap_schemas import (
@@ -54,6 +58,7 @@ from gpfrl_bringup.mcap_schemas import (
     message_class,  # type names resolved in the ament index only; importable from here too
     message_definition,
 )
+from gpfrl_bringup.topics import matching_qos, selected
 from gpfrl_ros import declare, param, run, spin_until
 
 LIBRARY = "gpfrl_bringup mcap_record"
@@ -455,11 +460,13 @@ class McapRecorder(Node):
             f"recording {'every topic' if not self._wanted else sorted(self._wanted)} "
             f"to {self.files.path}"
         )
-        self.create_timer(self.settings.discovery_period, self._discover)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.settings.discovery_period, self._discover, clock=steady)
         if self.settings.flush_period > 0:
-            self.create_timer(self.settings.flush_period, self._flush)
+            self.create_timer(self.settings.flush_period, self._flush, clock=steady)
         self._discover()
-        self._grace = self.create_timer(UNSEEN_GRACE, self._warn_unseen)
+        self._grace = self.create_timer(UNSEEN_GRACE, self._warn_unseen, clock=steady)
 
     def unseen(self) -> list[str]:
         """Requested topics (``topics``) never seen with a publisher."""
@@ -488,12 +495,7 @@ class McapRecorder(Node):
     # --- topics ----------------------------------------------------------------------------
 
     def _selected(self, topic: str) -> bool:
-        if topic in self._excluded:
-            return False
-        if self._wanted:
-            return topic in self._wanted
-        hidden = any(part.startswith("_") for part in topic.split("/"))
-        return self.settings.include_hidden or not hidden
+        return selected(topic, self._wanted, self._excluded, self.settings.include_hidden)
 
     def _discover(self) -> None:
         """Subscribe to every selected topic that has a publisher and is not recorded yet."""
@@ -525,14 +527,7 @@ class McapRecorder(Node):
             self._skip(topic, f"type {type_name} is not available here ({error})")
             return
         offered = [p.qos_profile for p in publishers]
-        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-        latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=self.settings.queue_depth,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-        )
+        qos = matching_qos(offered, self.settings.queue_depth)
         stats = TopicStats(topic, type_name, schema, mcap_io.qos_to_yaml(offered), len(offered),
                            len(offered))  # fmt: skip
         self.stats[topic] = stats
@@ -562,8 +557,9 @@ class McapRecorder(Node):
     def _record(self, stats: TopicStats, data: bytes, info: dict[str, Any]) -> None:
         if self.failure is not None:
             return  # the file is finished: nothing more is written
-        log_time = info.get("received_timestamp") or time.time_ns()
-        publish_time = info.get("source_timestamp") or log_time
+        received = info.get("received_timestamp") or time.time_ns()
+        log_time = self.get_clock().now().nanoseconds if self.sim_time else received
+        publish_time = info.get("source_timestamp") or received
         sequence = info.get("publication_sequence_number")
         if sequence not in _NO_SEQUENCE:
             last = stats.last_sequence

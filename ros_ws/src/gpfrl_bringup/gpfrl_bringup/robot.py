@@ -88,7 +88,14 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--minutes", type=float, default=0.0, help="stop after this long; 0: Ctrl-C")
     p.add_argument("--no-record", action="store_true", help="do not record the topics")
     p.add_argument("--out", type=Path, default=None, help="results folder (runs/robot-<time>)")
+    p.add_argument("--live", action="store_true",
+                   help="the live view too (foxglove_live: Foxglove WebSocket on --live-host)")
+    p.add_argument("--live-host", default="127.0.0.1", help="address of the live view (this "
+                   "machine only; 0.0.0.0: anyone who reaches the port can drive the robot)")
+    p.add_argument("--live-port", type=int, default=8765, help="port of the live view (8765)")
     args = p.parse_args(argv)
+    if not 0 <= args.live_port <= 65535:
+        p.error("--live-port must be in [0, 65535]")
     if not args.policy.is_file():
         p.error(f"--policy {args.policy}: no such file (learn one first: make demo)")
     if not args.max_wheel_speed > 0.0 or not args.rate > 0.0 or args.minutes < 0.0:
@@ -109,11 +116,13 @@ def main(argv: list[str] | None = None) -> int:
     nodes = graphs.khepera_real().resolve(
         port=args.port, max_wheel_speed=args.max_wheel_speed, rate_hz=args.rate,
         max_in_flight=args.max_in_flight, speed_factor=args.speed_factor, learning=args.learn,
-        policy_file=str(policy),
+        policy_file=str(policy), live=args.live, live_host=args.live_host,
+        live_port=args.live_port,
         record=not args.no_record, output=str(out.resolve() / "recording"))  # fmt: skip
     params = {"port": args.port, "policy": str(policy), "learning": args.learn,
               "max_wheel_speed": args.max_wheel_speed, "rate_hz": args.rate,
               "max_in_flight": args.max_in_flight,
+              "live": f"ws://{args.live_host}:{args.live_port}" if args.live else False,
               "minutes": args.minutes or "until Ctrl-C", "out": str(out)}  # fmt: skip
     print(f"{NAME}: " + ", ".join(f"{k}={v}" for k, v in params.items()), flush=True)
     run = GraphRun(nodes, out, who=NAME)

@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
@@ -334,10 +335,11 @@ class GpfrlNode(Node):
         self.adapter = ADAPTERS[s.task](self, self.on_observation, self.refuse)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # (simulated time may stand still)
         if self.save_period > 0.0 and self.learning:
-            self.create_timer(self.save_period, self.save)
+            self.create_timer(self.save_period, self.save, clock=steady)
         if s.table_period > 0.0:
-            self.create_timer(s.table_period, self.publish_table)
+            self.create_timer(s.table_period, self.publish_table, clock=steady)
         self.get_logger().info(
             f"task {s.task}, {self.learner.n_rules} rules, {self.learner.n_agents} agents, "
             f"learning {'on' if self.learning else 'off (frozen policy)'}, "

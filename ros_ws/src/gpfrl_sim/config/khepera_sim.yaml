@@ -36,6 +36,13 @@
     publish_clock: true
     # Frame of sim/pose (the world's).
     frame_id: map
+    # true: the ground truth also goes on /tf as map -> odom, one transform for each message
+    # on odom_topic: it carries the driver's dead-reckoned pose onto the pose the robot truly had
+    # when it answered the R those counts came from (REP-105: map -> odom -> base_link), so
+    # odometry's drift (wheels slipping, sliding along a wall) shows as it moving.
+    publish_map_odom: true
+    # The driver's odometry topic (nav_msgs/Odometry).
+    odom_topic: odom
     # Sensor noise on (the IR response table's standard deviation).
     noise: true
     # Cruise speed of the firmware's Braitenberg mode (A command), firmware speed units. >= 0.

@@ -4,7 +4,13 @@ pseudo-terminal, so that the driver connects to it as to the robot.
 It prints and publishes (``sim/port``) the pseudo-terminal's device path and keeps the symlink
 ``port_link`` pointing at it. Time runs at ``real_time_factor`` x real time in steps of
 ``sim_step``, or, with ``step_on_request``, advances one ``control_period`` per ``N`` request.
-Ground truth: ``sim/pose`` and ``sim/collisions``; ``/clock`` carries the simulated time.
+Ground truth: ``sim/pose`` and ``sim/collisions``; ``/clock`` carries the simulated time;
+``sim/scene`` (latched) the world's obstacles as markers for a 3D view
+(:func:`gpfrl_sim.scene.world_markers`).
+With ``publish_map_odom`` the ground truth also goes on ``/tf`` as ``map -> odom`` (REP-105): for
+each ``odom`` message of the driver, the transform that puts its dead-reckoned pose on the true
+pose the robot had when it answered the ``R`` that message comes from, so that the odometry's
+drift shows as that transform moving away from the identity.
 Faults on demand (latency, dropped replies, garbled bytes, a link that drops and comes back)
 are parameters that can also be changed while it runs.
 """
@@ -25,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -32,12 +39,16 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt32
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray
 
 from gpfrl_ros import ParameterError, declare, param, run, specs
+from gpfrl_ros.frames import compose, inverse, planar_transform, quaternion_yaw
 from gpfrl_ros.parameters import check_value
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
 from gpfrl_sim.khepera.world import WorldError, load_world
+from gpfrl_sim.scene import world_markers
 
 POSE_DEPTH = 1000  # sim/pose messages kept for a slow subscriber (10 s at 100 Hz)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -64,6 +75,9 @@ class KheperaSimSettings:
     publish_clock: bool = param(True, "publish the simulated time on /clock (for nodes with "
                                 "use_sim_time)")  # fmt: skip
     frame_id: str = param("map", "frame of sim/pose (the world's)", nonempty=True)
+    publish_map_odom: bool = param(True, "publish the ground truth as map -> odom on /tf, one "
+                                   "for each message on odom")  # fmt: skip
+    odom_topic: str = param("odom", "the driver's odometry (nav_msgs/Odometry)", nonempty=True)
     noise: bool = param(True, "sensor noise on (the response table's sd)")
     braitenberg_speed: float = param(8000.0, "cruise speed of the Braitenberg mode (firmware "
                                      "units)", minimum=0.0)  # fmt: skip
@@ -158,8 +172,13 @@ class KheperaSimNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "sim/pose", POSE_DEPTH)
         self.collisions_pub = self.create_publisher(UInt32, "sim/collisions", LATCHED)
         self.port_pub = self.create_publisher(String, "sim/port", LATCHED)
+        self.scene_pub = self.create_publisher(MarkerArray, "sim/scene", LATCHED)
+        self.scene_pub.publish(world_markers(world, s.frame_id))
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if s.publish_clock else None
         self._last_collisions = -1
+        if s.publish_map_odom:
+            self.tf_pub = self.create_publisher(TFMessage, "/tf", 100)
+            self.create_subscription(Odometry, s.odom_topic, self._on_odom, 10)
 
         self._stop = threading.Event()
         self.link: Link | None = None
@@ -339,6 +358,19 @@ class KheperaSimNode(Node):
         if sim.collisions != self._last_collisions:
             self._last_collisions = sim.collisions
             self.collisions_pub.publish(UInt32(data=sim.collisions))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        """``map -> odom`` = the true pose (map -> base_link) after the inverse of the
+        dead-reckoned one (odom -> base_link), stamped as the odometry."""
+        with self.lock:
+            truth = self.server.pose_at_positions
+        if truth is None:
+            return  # no R answered yet (a recording played back, another robot's odometry)
+        p = msg.pose.pose
+        estimate = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
+        x, y, yaw = compose(truth, inverse(estimate))
+        self.tf_pub.publish(TFMessage(transforms=[planar_transform(
+            self.settings.frame_id, msg.header.frame_id, x, y, yaw, msg.header.stamp)]))
 
     def close(self) -> None:
         """Stop the threads, close the pseudo-terminal and remove the symlink."""

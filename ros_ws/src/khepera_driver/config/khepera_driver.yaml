@@ -44,6 +44,22 @@
     wheel_radius: 0.0205
     # Frame id of the IR sensor <name> (back_left, ..., ground_left) is <prefix><name>.
     ir_frame_prefix: ir_
+    # Frame of the body: ir/proximity's frame and odom's child frame (REP-105).
+    base_frame: base_link
+    # true: each cycle also reads the wheel positions (R, encoder pulses; with pipelining, with
+    # every E) and publishes the dead-reckoned pose on odom (nav_msgs/Odometry) and
+    # odom -> base_link on /tf. One more round trip a cycle when max_in_flight is 1.
+    odometry: true
+    # Frame of odom: its origin is where the robot stood when the driver first read R.
+    odom_frame: odom
+    # true: odom -> base_link on /tf (with odometry) and, once, latched, the sensors' poses on
+    # the body, base_link -> ir_<name>, on /tf_static.
+    publish_tf: true
+    # Encoder pulses per wheel turn (2764 on older firmware: 0.047 mm of travel a pulse).
+    encoder_pulses_per_turn: 2764.0
+    # m^2 per m: the variance of each wheel's travel error grows by this per metre it travels
+    # (odom's pose covariance; 1e-4 is a 1 cm sd after 1 m).
+    travel_variance: 0.0001
     # s: after a link fault the port is reopened after 0.1 s, then 0.2, 0.4, ... up to this.
     reconnect_max_interval: 2.0
     # true: wait for the controller. The first cycle starts once wheel_cmd or cmd_vel has a
@@ -62,3 +78,9 @@
     max_in_flight: 1
     # Read the wheel speeds (E) every this many cycles (fewer requests on a slow link).
     speeds_every: 1
+    # Where the stamps come from. host: the node's clock when each request was sent. robot:
+    # the N reply's time stamp (ms), and the speeds and positions of its cycle get the same;
+    # the simulator's is its simulated time, so with use_sim_time every stamp of a simulated
+    # graph is on /clock's time. auto: robot when use_sim_time is true, else host (the real
+    # robot's counter is not a clock to rely on).
+    stamp_source: auto

@@ -6,8 +6,9 @@ so the rules below are tested without a port or ROS. The node calls :meth:`~Driv
 at ``rate_hz``, hands it the wheel commands (:meth:`~DriverCycle.accept`), and publishes
 what it reports through :class:`CycleEvents`.
 
-One step, with the link open: read the IR readings (``N``) and the wheel speeds (``E``),
-report the speeds (m/s) then the readings, each with the time its request was sent (the link's
+One step, with the link open: read the IR readings (``N``), the wheel speeds (``E``) and, with
+``odometry``, the wheel positions (``R``, encoder pulses), report the speeds (m/s), the
+positions, then the readings, each with the time its request was sent (the link's
 ``sent_at``: a reply is only ever the answer to the request just sent, see
 :class:`~khepera_driver.client.KheperaClient`), then send the wheel command (``D``). The command is
 the latest accepted one (both wheels scaled by one factor so that neither exceeds
@@ -26,10 +27,11 @@ far more often than ``rate_hz`` (every :data:`POLL_PERIOD`); each step collects 
 that have come (a reading or a wheel speed is reported as soon as its reply is read, with its
 request's time) and, every ``1 / rate_hz`` s, writes the cycle's requests without waiting:
 ``D`` (unless a command went out since the last cycle: in this mode
-:meth:`~DriverCycle.accept` sends each command at once), ``N``, and ``E`` every
-``speeds_every`` cycles, in that order of priority while fewer than ``max_in_flight`` are on
-their way (a request that finds no room is skipped, counted in ``pipeline_full``). A reply
-missing for ``request_timeout``, or one that does not parse, gives up every request in flight;
+:meth:`~DriverCycle.accept` sends each command at once), ``N``, and ``E`` (then ``R``, with
+``odometry``) every ``speeds_every`` cycles, in that order of priority while fewer than
+``max_in_flight`` are on their way (a request that finds no room is skipped, counted in
+``pipeline_full``). A reply missing for ``request_timeout``, or one that does not parse, gives
+up every request in flight;
 three such failures in a row, without a reply between them, close the link.
 
 Lock-step (``lockstep``): no step before the controller exists; after the readings no ``D``,
@@ -52,7 +54,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from khepera3 import protocol
-from khepera3.protocol import Firmware, IrReply, Reply, ReplyError, WheelSpeeds
+from khepera3.protocol import Firmware, IrReply, Reply, ReplyError, WheelPositions, WheelSpeeds
 from khepera3.robot import limit_wheels, speed_to_units, units_per_m_s, units_to_speed
 from khepera_driver.client import InFlight, LinkDown, LinkError, LinkTimeout
 
@@ -86,6 +88,7 @@ class Link(Protocol):
     def firmware(self) -> Firmware: ...
     def read_ir(self) -> IrReply: ...
     def read_speeds(self) -> WheelSpeeds: ...
+    def read_positions(self) -> WheelPositions: ...
     def set_speeds(self, left: int, right: int) -> None: ...
     def stop(self) -> bool: ...
     def send_stop(self) -> bool: ...
@@ -118,6 +121,8 @@ class CycleSettings(Protocol):
     def max_in_flight(self) -> int: ...
     @property
     def speeds_every(self) -> int: ...
+    @property
+    def odometry(self) -> bool: ...
 
 
 class CycleEvents(Protocol):
@@ -126,6 +131,15 @@ class CycleEvents(Protocol):
     def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
         """The wheel speeds the robot reports, m/s, and when their request was sent (the
         cycle's clock)."""
+
+    def reading_received(self, ir: IrReply, sent_at: float) -> None:
+        """An IR reply has come (stop-and-wait: before the speeds and positions of its cycle
+        are reported, the reading itself after them); the node takes its time stamp from it
+        when it stamps by the robot's clock."""
+
+    def publish_positions(self, left: int, right: int, sent_at: float) -> None:
+        """The wheel positions the robot reports (encoder pulses), and when their request was
+        sent (the cycle's clock); only with ``odometry``."""
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         """The raw IR readings and when their request was sent (the cycle's clock); returns
@@ -368,17 +382,24 @@ class DriverCycle:
         replies = 0
         try:
             try:
-                # Both requests before reporting, the speeds first: a controller that reads
-                # both topics has the speeds of the motion made by the time the reading comes.
+                # Every request before the reading is reported, the speeds (and positions) first:
+                # a controller that reads those topics has the motion made by the time the
+                # reading comes.
                 ir = self.link.read_ir()
                 ir_sent = self.link.sent_at
                 replies += 1
+                self.events.reading_received(ir, ir_sent)
                 speeds = self.link.read_speeds()
                 replies += 1
                 f = self.units_per_m_s
                 self.events.publish_speeds(units_to_speed(speeds.left, f),
                                            units_to_speed(speeds.right, f),
                                            self.link.sent_at)  # fmt: skip
+                if s.odometry:
+                    positions = self.link.read_positions()
+                    replies += 1
+                    self.events.publish_positions(positions.left, positions.right,
+                                                  self.link.sent_at)  # fmt: skip
             except (LinkTimeout, ReplyError) as error:
                 self.last_error = str(error)
                 self._warn("request", f"{error}")
@@ -459,6 +480,8 @@ class DriverCycle:
                 self.events.publish_speeds(units_to_speed(reply.left, f),
                                            units_to_speed(reply.right, f),
                                            request.sent_at)  # fmt: skip
+            elif isinstance(reply, WheelPositions):
+                self.events.publish_positions(reply.left, reply.right, request.sent_at)
 
     def _pipelined_step(self) -> None:
         """Collect the replies that came; when a cycle is due, write its requests."""
@@ -480,6 +503,8 @@ class DriverCycle:
             self._submit(protocol.encode_read_ir(), "n")
             if self._cycle_index % s.speeds_every == 0:
                 self._submit(protocol.encode_read_speed(), "e")
+                if s.odometry:
+                    self._submit(protocol.encode_read_position(), "r")
             self._cycle_index += 1
             # a drain of the line (after a failure) held the writes up past the next cycle's
             # time: the schedule starts afresh, rather than two cycles back to back

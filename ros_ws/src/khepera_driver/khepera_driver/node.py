@@ -7,7 +7,11 @@ reconnection) has no ROS in it. Every cycle (``rate_hz``) it reads the IR proxim
 its request was sent (``ir/proximity``: khepera_msgs/IrReadings, ``ir/<name>``:
 sensor_msgs/Range, ``joint_states``: sensor_msgs/JointState of the two wheels, rad/s), and
 sends the latest wheel command (``D``; ``wheel_cmd``: khepera_msgs/WheelCommand, or
-``cmd_vel``), or a stop when none arrived within ``command_timeout``. A lost link is
+``cmd_vel``), or a stop when none arrived within ``command_timeout``. With ``odometry`` it
+also reads the wheel positions (``R``) and publishes the dead-reckoned pose (``odom``:
+nav_msgs/Odometry, with covariances; :mod:`khepera3.odometry`) and the transform
+``odom -> base_link`` on ``/tf``; the sensors' poses on the body go out once on ``/tf_static``
+(``base_link -> ir_<name>``, latched). A lost link is
 reported on ``/diagnostics`` and reopened with backoff; the wheels are stopped on shutdown,
 before the port closes.
 
@@ -24,7 +28,16 @@ does within ``command_timeout``), and only then starts the next cycle. A ``wheel
 the reading whose stamp its header carries: one answering an earlier reading is refused as
 stale (a zero stamp, or ``cmd_vel``, answers the reading awaiting an answer). Against the
 simulator in ``step_on_request`` mode, which advances one control period per ``N``, this makes
-a run independent of the timing of the processes: the same seeds give the same run. The
+a run independent of the timing of the processes: the same seeds give the same run.
+
+Stamps (``stamp_source``): ``host``, the node's clock when the request was sent; ``robot``,
+the time stamp of the ``N`` reply (milliseconds, unwrapped across its 32-bit wrap) as a time
+on the node's clock, and the speeds and positions of its cycle with the same stamp; ``auto``
+(the default), ``robot`` when ``use_sim_time`` is on, else ``host``. The simulator's stamp is
+its simulated time, so with ``use_sim_time`` every message of a simulated graph is on the one
+clock of ``/clock`` (the real robot's counter is not a clock to rely on: ``host`` there).
+The cycle's timers run on the steady clock either way: in lock-step against
+``step_on_request`` simulated time only moves when the driver asks. The
 protocol and the robot's units: ``docs/khepera3.md``.
 
     ros2 run khepera_driver khepera_driver --ros-args -p port:=/dev/rfcomm0
@@ -40,13 +53,18 @@ from typing import Any
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState, Range
+from tf2_msgs.msg import TFMessage
 
 from gpfrl_ros import ParameterError, declare, param, run
+from gpfrl_ros.frames import planar_transform, yaw_quaternion
 from khepera3 import robot
+from khepera3.odometry import TRAVEL_VARIANCE, WheelOdometry, body_twist, counter_delta
 from khepera3.protocol import IrReply
 from khepera_driver.client import KheperaClient, LinkStats
 from khepera_driver.cycle import POLL_PERIOD, DriverCycle
@@ -55,7 +73,14 @@ from khepera_msgs.msg import IrReadings, WheelCommand
 DIAGNOSTICS_PERIOD = 1.0  # s
 SLOW_WARNING_EVERY = 10.0  # s between warnings that the loop runs below 80 % of rate_hz
 REQUESTS_PER_CYCLE = 3  # N, E, D, one after the other
-BASE_FRAME = "base_link"  # frame_id of ir/proximity
+#: Variance of the planar pose's other three axes (z, roll, pitch): known to be zero on the
+#: floor, kept just above zero so that a filter can invert the matrix.
+PLANAR_VARIANCE = 1e-9
+#: Noise sd (m/s) of a wheel speed the robot reports, for the twist's covariance.
+WHEEL_SPEED_SD = 0.005
+TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # as tf2 publishes /tf
+TF_STATIC_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 #: The wheels' joint names on joint_states (the convention of differential-drive robots).
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
@@ -89,6 +114,21 @@ class DriverSettings:
         above=0.0,
     )
     ir_frame_prefix: str = param("ir_", "frame id of IR sensor <name> is <prefix><name>")
+    base_frame: str = param("base_link", "frame of the body (ir/proximity, odom's child)",
+                            nonempty=True)  # fmt: skip
+    odometry: bool = param(True, "read the wheel positions (R) with the speeds and publish odom "
+                           "and odom -> base_link")  # fmt: skip
+    odom_frame: str = param("odom", "frame of odom (its origin: where the robot was when the "
+                            "driver started)", nonempty=True)  # fmt: skip
+    publish_tf: bool = param(True, "publish odom -> base_link on /tf and the sensors' poses on "
+                             "/tf_static")  # fmt: skip
+    encoder_pulses_per_turn: float = param(
+        float(robot.ENCODER_COUNTS_PER_TURN), "encoder pulses per wheel turn (R)", above=0.0
+    )
+    travel_variance: float = param(
+        TRAVEL_VARIANCE, "m^2 per m: variance of each wheel's travel error per metre "
+        "travelled (odom's pose covariance)", minimum=0.0,
+    )
     reconnect_max_interval: float = param(
         2.0, "s, the longest wait between reconnection attempts", above=0.0
     )
@@ -100,6 +140,10 @@ class DriverSettings:
         minimum=1, maximum=64,
     )
     speeds_every: int = param(1, "read the wheel speeds (E) every this many cycles", minimum=1)
+    stamp_source: str = param("auto", "host: stamps from the node's clock when each request was "
+                              "sent; robot: from the N reply's time stamp (ms: the simulator's "
+                              "simulated time); auto: robot with use_sim_time, else host",
+                              choices=("auto", "host", "robot"))  # fmt: skip
 
 
 class KheperaDriver(Node):
@@ -126,18 +170,38 @@ class KheperaDriver(Node):
         ]
         self.joint_pub = self.create_publisher(JointState, "joint_states", sensor_qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.odom = WheelOdometry(
+            s.wheel_base, 2.0 * math.pi * s.wheel_radius / s.encoder_pulses_per_turn,
+            s.travel_variance,
+        )
+        self._odom_connects = 0  # the connection the positions' baseline is from
+        self._speeds = (0.0, 0.0)  # m/s, the last the robot reported (odom's twist)
+        self.odom_pub = self.create_publisher(Odometry, "odom", 10) if s.odometry else None
+        self.tf_pub = (self.create_publisher(TFMessage, "/tf", TF_QOS)
+                       if s.odometry and s.publish_tf else None)  # fmt: skip
+        if s.publish_tf:
+            self.tf_static_pub = self.create_publisher(TFMessage, "/tf_static", TF_STATIC_QOS)
+            self.tf_static_pub.publish(self.sensor_transforms())
         self.create_subscription(WheelCommand, "wheel_cmd", self._on_wheel_cmd, command_qos)
         self.create_subscription(Twist, "cmd_vel", self._on_cmd_vel, command_qos)
 
         self._ranges = [self._range_template(i) for i in range(robot.N_IR)]
 
         self._clock_offset: int | None = None  # ns, the node's clock minus time.monotonic()
+        # stamp_source robot: the last N reply's time stamp (ms) and its unwrapped value (ns)
+        self._robot_ms: int | None = None
+        self._robot_ns = 0
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.robot_stamps = s.stamp_source == "robot" or (s.stamp_source == "auto" and sim_time)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         # pipelined: replies are read as they come, the cycle keeps its own schedule
         period = 1.0 / s.rate_hz
         self.timer = self.create_timer(
-            min(POLL_PERIOD, period) if self.cycle.pipelined else period, self._step
+            min(POLL_PERIOD, period) if self.cycle.pipelined else period, self._step,
+            clock=steady,
         )
-        self.diag_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self.diag_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics,
+                                            clock=steady)  # fmt: skip
         self.get_logger().info(
             f"khepera_driver: port {s.port} at {s.baud} baud, {s.rate_hz:g} Hz"
             f"{' in lockstep with the controller' if s.lockstep else ''}"
@@ -187,23 +251,37 @@ class KheperaDriver(Node):
         msg.max_range = robot.IR_USEFUL_RANGE
         return msg
 
+    def reading_received(self, ir: IrReply, sent_at: float) -> None:
+        """Stamping by the robot's clock: the reply's time stamp is the cycle's time."""
+        if not self.robot_stamps or ir.timestamp == self._robot_ms:
+            return
+        if self._robot_ms is None:
+            self._robot_ns = ir.timestamp * 1_000_000
+        else:
+            self._robot_ns += counter_delta(ir.timestamp, self._robot_ms) * 1_000_000
+        self._robot_ms = ir.timestamp
+
     def stamp(self, sent_at: float) -> TimeMsg:
-        """The node's clock at ``sent_at`` (``time.monotonic()``, the client's clock), with
+        """Stamping by the robot's clock, the time stamp of the last ``N`` reply. Else the
+        node's clock at ``sent_at`` (``time.monotonic()``, the client's clock), with
         the offset between the clocks read once per cycle: the stamps of one cycle keep the
         order and spacing of its requests (the speeds' request follows the reading's), which
         two separate readings of both clocks would not if the thread is preempted between
         them."""
+        if self.robot_stamps:
+            return Time(nanoseconds=self._robot_ns).to_msg()
         if self._clock_offset is None:
             self._clock_offset = self.get_clock().now().nanoseconds - time.monotonic_ns()
         return Time(nanoseconds=round(sent_at * 1e9) + self._clock_offset).to_msg()
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
+        self.reading_received(ir, sent_at)  # (pipelined: not said before)
         stamp = self.stamp(sent_at)
         scale = self.settings.ir_full_scale
         readings = IrReadings(names=list(robot.IR_NAMES), raw=list(ir.values),
                               robot_stamp=ir.timestamp)  # fmt: skip
         readings.header.stamp = stamp
-        readings.header.frame_id = BASE_FRAME
+        readings.header.frame_id = self.settings.base_frame
         readings.proximity = robot.ir_proximity(ir.values, scale).tolist()
         self.proximity_pub.publish(readings)
         for publisher, msg, raw in zip(self.range_pubs, self._ranges, ir.values, strict=True):
@@ -212,7 +290,58 @@ class KheperaDriver(Node):
             publisher.publish(msg)
         return Time.from_msg(stamp).nanoseconds
 
+    def sensor_transforms(self) -> TFMessage:
+        """``base_link -> ir_<name>`` of the 11 sensors (their documented poses on the body, in
+        the plane of base_link; the ground sensors look down)."""
+        s, stamp = self.settings, self.get_clock().now().to_msg()
+        transforms = []
+        for i, (name, pose) in enumerate(zip(robot.IR_NAMES, robot.IR_POSES, strict=True)):
+            down = math.pi / 2 if i in robot.GROUND else 0.0
+            transforms.append(planar_transform(s.base_frame, f"{s.ir_frame_prefix}{name}",
+                                               pose.x, pose.y, pose.heading, stamp,
+                                               pitch=down))  # fmt: skip
+        return TFMessage(transforms=transforms)
+
+    def publish_positions(self, left: int, right: int, sent_at: float) -> None:
+        """Odometry from the wheel positions: ``odom`` and ``odom -> base_link``. After a
+        reconnection the first positions are a new baseline (the robot may have restarted its
+        counters); the pose goes on from where it was."""
+        connects = self.cycle.counts["connects"]
+        if connects != self._odom_connects:
+            self._odom_connects = connects
+            self.odom.rebase()
+        self.odom.update(left, right)
+        s, stamp = self.settings, self.stamp(sent_at)
+        x, y, theta = self.odom.pose
+        msg = Odometry(child_frame_id=s.base_frame)
+        msg.header.stamp = stamp
+        msg.header.frame_id = s.odom_frame
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation = yaw_quaternion(theta)
+        cov = self.odom.covariance  # x, y, theta into the 6 x 6 of x, y, z, roll, pitch, yaw
+        pose_cov = [0.0] * 36
+        for row, i in enumerate((0, 1, 5)):
+            for col, j in enumerate((0, 1, 5)):
+                pose_cov[6 * i + j] = float(cov[row, col])
+        for i in (2, 3, 4):
+            pose_cov[7 * i] = PLANAR_VARIANCE
+        msg.pose.covariance = pose_cov
+        v, w = body_twist(*self._speeds, s.wheel_base)
+        msg.twist.twist.linear.x, msg.twist.twist.angular.z = v, w
+        twist_cov = [0.0] * 36
+        twist_cov[0] = WHEEL_SPEED_SD**2 / 2.0  # the mean of two wheels
+        twist_cov[35] = 2.0 * WHEEL_SPEED_SD**2 / s.wheel_base**2  # their difference / base
+        for i in (1, 2, 3, 4):
+            twist_cov[7 * i] = PLANAR_VARIANCE
+        msg.twist.covariance = twist_cov
+        assert self.odom_pub is not None  # the cycle reads R only with odometry
+        self.odom_pub.publish(msg)
+        if self.tf_pub is not None:
+            self.tf_pub.publish(TFMessage(transforms=[
+                planar_transform(s.odom_frame, s.base_frame, x, y, theta, stamp)]))
+
     def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
+        self._speeds = (left, right)
         radius = self.settings.wheel_radius
         msg = JointState(name=list(WHEEL_JOINTS), velocity=[left / radius, right / radius])
         msg.header.stamp = self.stamp(sent_at)

@@ -16,7 +16,15 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from khepera3.protocol import Ack, Firmware, IrReply, Reply, WheelSpeeds, WrongFieldCount
+from khepera3.protocol import (
+    Ack,
+    Firmware,
+    IrReply,
+    Reply,
+    WheelPositions,
+    WheelSpeeds,
+    WrongFieldCount,
+)
 from khepera_driver.client import InFlight, LinkDown, LinkTimeout
 from khepera_driver.cycle import (
     FIRST_BACKOFF,
@@ -97,7 +105,8 @@ class FakeLink:
         if self.clock() - oldest.sent_at < self.round_trip:
             return None
         self.pipe.popleft()
-        replies = {"n": IR, "e": WheelSpeeds(21872, -10936), "d": Ack("d")}
+        replies = {"n": IR, "e": WheelSpeeds(21872, -10936), "d": Ack("d"),
+                   "r": WheelPositions(len(self.sent), -len(self.sent))}
         return oldest, replies[oldest.expect]
 
     def _request(self, line: str) -> None:
@@ -125,6 +134,10 @@ class FakeLink:
         self._request("E")
         return WheelSpeeds(21872, -10936)
 
+    def read_positions(self) -> WheelPositions:
+        self._request("R")
+        return WheelPositions(len(self.sent), -len(self.sent))
+
     def set_speeds(self, left: int, right: int) -> None:
         self._request(f"D,{left},{right}")
 
@@ -151,12 +164,20 @@ class Events:
     readings: list[IrReply] = field(default_factory=list)
     speeds_sent: list[float] = field(default_factory=list)  # when each request was sent
     readings_sent: list[float] = field(default_factory=list)
+    positions: list[tuple[int, int, float]] = field(default_factory=list)  # and when sent
+    received: list[float] = field(default_factory=list)  # reading_received: when sent
     infos: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
     def publish_speeds(self, left: float, right: float, sent_at: float) -> None:
         self.speeds.append((left, right))
         self.speeds_sent.append(sent_at)
+
+    def reading_received(self, ir: IrReply, sent_at: float) -> None:
+        self.received.append(sent_at)
+
+    def publish_positions(self, left: int, right: int, sent_at: float) -> None:
+        self.positions.append((left, right, sent_at))
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
         self.readings.append(ir)
@@ -184,6 +205,7 @@ class Settings:
     rate_hz: float = 20.0
     max_in_flight: int = 1
     speeds_every: int = 1
+    odometry: bool = False
 
 
 def make(**settings: object) -> tuple[DriverCycle, FakeLink, Events, Clock]:
@@ -206,6 +228,35 @@ def test_a_cycle_reads_reports_then_sends_the_command() -> None:
     cycle.step()
     assert link.sent[-1] == f"D,{round(0.01 * V3)},{round(0.2 * V3)}"
     assert cycle.counts["cycles"] == 2
+
+
+def test_with_odometry_a_cycle_reads_the_positions_before_reporting_the_reading() -> None:
+    cycle, link, events, clock = make(odometry=True)
+    link.round_trip = 0.1
+    order: list[str] = []
+    events.publish_positions = lambda left, right, t: (  # type: ignore[method-assign]
+        order.append("positions"), Events.publish_positions(events, left, right, t))
+    events.publish_ir = lambda ir, t: (  # type: ignore[method-assign]
+        order.append("reading"), Events.publish_ir(events, ir, t))[1]
+    cycle.step()
+    assert link.sent == ["N", "E", "R", "D,0,0"]
+    assert order == ["positions", "reading"]  # the motion is known when the reading comes
+    assert events.received == events.readings_sent  # but the reading was said to be in first
+    sent_r = events.positions[0][2]
+    assert events.positions[0][:2] == (3, -3)  # the fake's counts: requests so far
+    assert sent_r > events.readings_sent[0]
+    assert sent_r == pytest.approx(clock() - 2 * link.round_trip)  # R, then D
+
+
+def test_with_odometry_pipelined_r_goes_with_every_e() -> None:
+    cycle, link, events, clock = make(odometry=True, max_in_flight=12, speeds_every=2)
+    link.round_trip = 0.12
+    cycle.accept(0.1, 0.1, "test")
+    run_for(cycle, clock, 3.0)
+    assert link.sent.count("R") == link.sent.count("E") > 20
+    assert len(events.positions) == len(events.speeds) == pytest.approx(
+        len(events.readings) / 2, abs=1)
+    assert cycle.counts["pipeline_full"] == 0
 
 
 def test_the_watchdog_stops_the_wheels_after_command_timeout() -> None:

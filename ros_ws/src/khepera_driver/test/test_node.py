@@ -177,6 +177,97 @@ def test_published_values_match_the_peers_lines(start_driver, peer, listener) ->
     listener.wait_proximity([100] * 11)
 
 
+def test_odometry_and_frames(start_driver, peer, node_factory) -> None:
+    """odom follows the encoder counts (R) with the reported speeds as its twist, /tf carries
+    the same pose as odom -> base_link, and /tf_static the 11 sensors' documented poses, latched
+    for a subscriber that comes late."""
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from tf2_msgs.msg import TFMessage
+
+    from gpfrl_ros.frames import quaternion_yaw
+    from khepera3.odometry import METRES_PER_PULSE
+
+    node = node_factory("odom_listener")
+    odom: list[Any] = []
+    tf: list[Any] = []
+    node.create_subscription(Odometry, "odom", odom.append, 10)
+    node.create_subscription(TFMessage, "/tf", tf.append, 100)
+    peer.speeds = (21872, 21872)  # 0.1 m/s each (firmware 3)
+    peer.positions = (5000, 5000)  # not zero at the start: the first counts are the baseline
+    start_driver()
+    wait_for(lambda: odom and tf, what="odom and /tf")
+    first = odom[-1]
+    assert (first.header.frame_id, first.child_frame_id) == ("odom", "base_link")
+    assert first.pose.pose.position.x == 0.0
+    assert first.twist.twist.linear.x == pytest.approx(0.1)
+    assert first.twist.twist.angular.z == pytest.approx(0.0, abs=1e-9)
+
+    ahead = round(0.5 / METRES_PER_PULSE)
+    peer.positions = (5000 + ahead, 5000 + ahead)  # half a metre straight on
+    wait_for(lambda: odom[-1].pose.pose.position.x > 0.4, what="odom 0.5 m ahead")
+    assert odom[-1].pose.pose.position.x == pytest.approx(0.5, abs=1e-4)
+    quarter = round(math.pi / 4 * robot.WHEEL_BASE / METRES_PER_PULSE)  # pi/2 on the spot
+    peer.positions = (5000 + ahead - quarter, 5000 + ahead + quarter)
+    wait_for(lambda: quaternion_yaw(odom[-1].pose.pose.orientation) > 1.5, what="odom turned")
+    last = odom[-1]
+    assert quaternion_yaw(last.pose.pose.orientation) == pytest.approx(math.pi / 2, abs=1e-3)
+    assert last.pose.pose.position.x == pytest.approx(0.5, abs=1e-3)
+    cov = list(last.pose.covariance)
+    assert cov[0] > 0 and cov[7] > 0 and cov[35] > 0  # x, y, yaw: grown with the travel
+    assert cov[1] == pytest.approx(cov[6]) and cov[5] == pytest.approx(cov[30])  # symmetric
+
+    def matching() -> Any:  # the /tf message with the last odom's stamp
+        for msg in reversed(tf):
+            t = msg.transforms[0]
+            if (t.header.stamp.sec, t.header.stamp.nanosec) == (
+                    last.header.stamp.sec, last.header.stamp.nanosec):
+                return t
+        return None
+
+    t = wait_for(matching, what="the /tf of the last odom")
+    assert (t.header.frame_id, t.child_frame_id) == ("odom", "base_link")
+    assert t.transform.translation.x == pytest.approx(last.pose.pose.position.x)
+    assert t.transform.rotation.z == pytest.approx(last.pose.pose.orientation.z)
+
+    static: list[Any] = []  # subscribed after the driver published: latched
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    node.create_subscription(TFMessage, "/tf_static", static.append, latched)
+    wait_for(lambda: static, what="/tf_static")
+    frames = {t.child_frame_id: t for t in static[0].transforms}
+    assert set(frames) == {f"ir_{name}" for name in robot.IR_NAMES}
+    assert {t.header.frame_id for t in frames.values()} == {"base_link"}
+    fl = frames["ir_front_left"].transform
+    assert (fl.translation.x, fl.translation.y) == pytest.approx((0.0656, 0.0155))
+    assert math.degrees(quaternion_yaw(fl.rotation)) == pytest.approx(13.3)
+    down = frames["ir_ground_left"].transform.rotation  # x turned to point at the floor
+    assert 1 - 2 * (down.x**2 + down.y**2) == pytest.approx(0.0, abs=1e-9)  # R[2][2] = cos(pi/2)
+    assert 2 * (down.x * down.z - down.w * down.y) == pytest.approx(-1.0)  # x axis -> -z
+
+
+def test_on_sim_time_the_cycle_runs_and_stamps_are_the_robots_time(
+    start_driver, peer, listener
+) -> None:
+    """With use_sim_time and no /clock at all (simulated time standing still, as it does in
+    lock-step until the driver asks for a reading) the cycle still runs: its timers are on the
+    steady clock. stamp_source auto then stamps each reading with the time stamp of its N reply
+    (ms), and the speeds of its cycle with the same."""
+    start_driver(use_sim_time=True)
+    wait_for(lambda: len(listener.proximity) >= 5 and len(listener.speeds) >= 5,
+             what="readings and speeds on a clock that stands still")  # fmt: skip
+    for msg in listener.proximity:  # the peer's time stamp counts its N replies: 1 ms each
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, msg.robot_stamp * 10**6)
+    readings = {m.header.stamp.nanosec for m in listener.proximity}
+    assert {m.header.stamp.nanosec for m in listener.speeds[1:-1]} <= readings
+
+
+def test_without_odometry_no_r_is_sent(start_driver, peer, listener) -> None:
+    start_driver(odometry=False)
+    wait_for(lambda: len(listener.proximity) >= 3, what="three readings")
+    assert peer.commands("R") == [] and peer.commands("E")
+
+
 def seconds_monotonic(stamp: Any) -> float:
     """A header stamp of the node's (system) clock as ``time.monotonic()`` seconds."""
     return stamp.sec + stamp.nanosec * 1e-9 - (time.time() - time.monotonic())

@@ -23,7 +23,8 @@ class ProtocolServer(RobotSide):
     """Answers command lines for one :class:`KheperaSim`.
 
     ``before_sensing`` is called before ``N`` is answered (the node uses it to advance one
-    control period per request).
+    control period per request). :attr:`pose_at_positions` is the true pose (x, y, yaw) when
+    the last ``R`` was answered: the pose that odometry from those counts estimates.
     """
 
     def __init__(
@@ -34,6 +35,7 @@ class ProtocolServer(RobotSide):
         self.sim = sim
         self.version, self.revision = version, revision
         self.before_sensing = before_sensing
+        self.pose_at_positions: tuple[float, float, float] | None = None
 
     def _stamp(self) -> int:
         return round(self.sim.time * 1000.0) % 2**32
@@ -55,5 +57,7 @@ class ProtocolServer(RobotSide):
         elif letter == "A":
             sim.set_braitenberg(args[0])
         elif letter == "R":
+            x, y, yaw = (float(v) for v in sim.pose)
+            self.pose_at_positions = (x, y, yaw)
             return format_reply("r", *sim.encoder_counts())
         return format_reply(letter)  # D, A: acknowledged
