@@ -401,6 +401,42 @@ def _failed_how(r: dict[str, Any]) -> str:
     return ", ".join(bits) or "-"
 
 
+def plot_learning(path: Any, runs: list[dict[str, Any]], variants: list[str],
+                  worlds: list[str]) -> None:  # fmt: skip
+    """Collisions (top) and metres travelled (bottom) per simulated minute, the mean over each
+    variant's runs in each world: the learning curve of the dissertation's Fig. 6.22 (which
+    reports collisions ending after about 16 s)."""
+    from matplotlib.ticker import MaxNLocator
+
+    plt = common.pyplot()
+    fig, axes = plt.subplots(2, len(worlds), figsize=(5.2 * len(worlds), 6.4), squeeze=False,
+                             sharex=True)  # fmt: skip
+    colours = plt.get_cmap("tab10")
+    for col, w in enumerate(worlds):
+        top, bottom = axes[0, col], axes[1, col]
+        for k, t in enumerate(variants):
+            rs = [r for r in runs if r["variant"] == t and r["world"] == w]
+            if not rs:
+                continue
+            mean = np.mean([r["collisions_per_minute"] for r in rs], axis=0)
+            dist = np.mean([r["distance_per_minute"] for r in rs], axis=0)
+            minutes = np.arange(1, len(mean) + 1)
+            style = {"color": "k" if t == "printed" else colours(k % 10),
+                     "lw": 2.0 if t == "default" else 1.0}  # fmt: skip
+            top.plot(minutes, mean, "o-", label=t, **style)
+            bottom.plot(minutes, dist, "s--", label=t, **style)
+        top.set_title(f"{w}: mean of {len(rs)} runs a variant", fontsize=10)
+        top.set_ylabel("collisions in the minute")
+        bottom.set_ylabel("metres in the minute")
+        bottom.set_xlabel("simulated minute")
+        bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[0, -1].legend(fontsize=7, loc="upper right", title="variant (printed: appendix D)",
+                       title_fontsize=7)  # fmt: skip
+    fig.suptitle("Khepera III in the simulator (the dissertation, Fig. 6.22: collisions end "
+                 "after about 16 s)", fontsize=10)  # fmt: skip
+    common.save_figure(fig, path, dpi=110)
+
+
 def report_split(args: Any, runs: list[dict[str, Any]], keys: list[tuple[str, str]],
                  label: str) -> dict[str, Any]:  # fmt: skip
     """Per (variant, character) figures of :func:`benchmarks.khepera_scoring.summarise`,
@@ -623,23 +659,7 @@ def main_shipped(args: Any) -> int:
                "summary": summary, "goal": goal, "runs": runs,
                "wall_s": time.perf_counter() - t0}  # fmt: skip
     path = common.write_results(args.out, results)
-    plt = common.pyplot()
-    fig, axes = plt.subplots(
-        1, len(args.worlds), figsize=(5 * len(args.worlds), 3.6), squeeze=False
-    )
-    for ax, w in zip(axes[0], args.worlds, strict=True):
-        colours = ("tab:gray", "tab:blue", "tab:orange", "tab:green")
-        for t, colour in zip(args.variants, colours, strict=False):
-            rs = [r for r in runs if r["variant"] == t and r["world"] == w]
-            mean = np.mean([r["collisions_per_minute"] for r in rs], axis=0)
-            dist = np.mean([r["distance_per_minute"] for r in rs], axis=0)
-            minutes = np.arange(1, len(mean) + 1)
-            ax.plot(minutes, mean, "o-", color=colour, label=f"{t}: collisions")
-            ax.plot(minutes, dist, "s--", color=colour, label=f"{t}: metres")
-        ax.set_title(f"{w}: mean of {args.seeds} runs")
-        ax.set_xlabel("simulated minute")
-        ax.legend(fontsize=7)
-    common.save_figure(fig, args.out / "khepera_learning.png", dpi=110)
+    plot_learning(args.out / "khepera_learning.png", runs, args.variants, args.worlds)
     print(f"khepera_learning: wrote {path} and khepera_learning.png")
     return 0
 

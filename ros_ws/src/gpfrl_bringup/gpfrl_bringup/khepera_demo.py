@@ -13,9 +13,14 @@ learned policy), ``params/`` and ``logs/`` (each node's parameters and output), 
 simulated Khepera III (``khepera_sim``, serial over a pseudo-terminal, advancing one control
 period per sensor request), the real driver (``khepera_driver`` on the simulator's port, in
 lock-step with the learner, so that a run depends on its seed only), the learning node
-(``gpfrl_node``) and the recorder (``mcap_record``), for ``--minutes`` simulated minutes of the
-ground truth (``sim/pose``, ``sim/collisions``). ``khepera_demo.png``: collisions per simulated
-minute and the reward over time. ``summary.json``: ``sim_seconds``,
+(``gpfrl_node``), the robot's markers (``robot_markers``) and the recorder (``mcap_record``),
+all on the simulator's clock, for ``--minutes`` simulated minutes of the ground truth
+(``sim/pose``, ``sim/collisions``). ``--live``: the simulator in real time, the driver
+free-running at 20 Hz, and the live view (``foxglove_live``, ``ws://--live-host:--live-port``)
+until Ctrl-C or ``--minutes``. ``khepera_demo.png``: the arena with the path coloured by time
+and the collisions, the collisions per simulated minute, the reward over time
+(:func:`gpfrl_bringup.figures.plot_run`); ``khepera_policy.png``: the learned rule table
+(:func:`gpfrl_bringup.figures.plot_policy`). ``summary.json``: ``sim_seconds``,
 ``collisions_first_minute``, ``collisions_last_minute``, ``collisions_per_minute``,
 ``distance_m``, ``forward_m`` (distance along the heading: rocking back and forth makes none),
 ``distance_per_minute``: from the recording, in the order the messages were published
@@ -614,7 +619,8 @@ def main(argv: list[str] | None = None) -> int:
         params = {"minutes": args.minutes if math.isfinite(args.minutes) else "until stopped",
                   "live": args.live, "world": args.world,
                   "learner": learner_name(args.task_file), "seed": args.seed,
-                  "task_file": args.task_file or "(shipped)", "link": args.link,
+                  "task_file": args.task_file or "(shipped)",
+                  "link": "real time" if args.live and args.link == "lockstep" else args.link,
                   "driver_rate_hz": link_args["rate_hz"], "control_period_s": 0.05,
                   "policy": str(args.policy) if args.policy else "(scratch)",
                   "learning": not args.frozen, "out": str(out)}  # fmt: skip
