@@ -52,6 +52,8 @@ def live(ros_workspace: Path, ros_isolation: object, tmp_path_factory: pytest.Te
             as_json = client.advertise("/cmd_vel", "json", "geometry_msgs/msg/Twist")
             as_cdr = client.advertise("/cmd_vel", "cdr", "geometry_msgs/msg/Twist")
             forbidden = client.advertise("/wheel_cmd", "json", "khepera_msgs/msg/WheelCommand")
+            client.advertise("not a topic!", "json", "geometry_msgs/msg/Twist")
+            client.advertise("/cmd_vel", "json", "os/msg/System")  # no such message type
             client.pump(1.0)
             twist = Twist()
             twist.linear.x, twist.angular.z = 0.031, -0.25
@@ -145,6 +147,8 @@ def test_teleop_reaches_the_graph_and_the_rest_is_refused(live) -> None:
     assert {"/sim/scene", "/tf", "/tf_static", "/robot/markers", "/odom", "/live/url"} <= topics
     log = (out / "logs" / "foxglove_live.log").read_text()
     assert "refused to publish on '/wheel_cmd'" in log
+    assert "refused to publish on 'not a topic!'" in log
+    assert "os/msg/System" in log and "not in the ament index" in log
     assert "refused a message on /cmd_vel" in log
 
 

@@ -273,7 +273,10 @@ class FoxgloveLive(Node):
     def on_client_advertise(self, client: Client, channel: ClientChannel) -> None:
         """A client's channel: taken only for ``client_topics``, a known encoding and an
         installed message type."""
-        topic = self.resolve_topic_name(channel.topic) if channel.topic else ""
+        try:
+            topic = self.resolve_topic_name(channel.topic or "")
+        except Exception:  # a name rclpy refuses (empty, spaces, ...): no topic of ours
+            topic = ""
         why = None
         if topic not in self._client_topics:
             why = f"clients may publish on {sorted(self._client_topics) or 'no topic'} only"
