@@ -80,13 +80,11 @@ def write_results(out: Path, results: dict[str, Any]) -> Path:
 
 
 def pyplot() -> Any:
-    """matplotlib's pyplot on the file-only Agg backend."""
-    import matplotlib
+    """matplotlib's pyplot on the file-only Agg backend (:func:`gpfrl_bringup.figures.pyplot`,
+    which the demo's pictures use too)."""
+    from gpfrl_bringup.figures import pyplot as agg_pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return agg_pyplot()
 
 
 def save_figure(fig: Any, path: Path | str, dpi: int = 120) -> None:

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import common
 from gpfrl_core import GPFRL, load_config
 from gpfrl_core.config import LearnerConfig, shipped_learner
 from gpfrl_core.jit import JIT_ENABLED, kernel
@@ -103,11 +104,7 @@ def time_pure_python(seed: int, steps: int) -> float:
 
 
 def plot(results: dict[str, float], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = common.pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.2))
     names = list(results)
     values = [results[n] for n in names]

@@ -19,9 +19,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from khepera3 import robot
+
 #: What a membership function's shape stands for on a proximity input (0 far, 1 touching).
 SHAPE_WORDS = {"left": "far", "centre": "mid", "right": "near"}
-BODY_RADIUS = 0.065  # m, drawn at the start
 
 
 def pyplot() -> Any:
@@ -62,7 +63,8 @@ def draw_path(ax: Any, xy: NDArray[np.float64], minutes: NDArray[np.float64],
     lines.set_clim(0.0, max(float(minutes[-1]) if len(minutes) else 0.0, 1e-9))
     ax.add_collection(lines)
     x, y, yaw = start
-    ax.add_patch(plt.Circle((x, y), BODY_RADIUS, fill=False, color="tab:blue", lw=1.0))
+    ax.add_patch(plt.Circle((x, y), robot.BODY_DIAMETER / 2.0, fill=False, color="tab:blue",
+                            lw=1.0))  # fmt: skip
     ax.plot([x, x + 0.1 * math.cos(yaw)], [y, y + 0.1 * math.sin(yaw)], color="tab:blue")
     if collisions is not None and len(collisions):
         pts = np.asarray(collisions).reshape(-1, 2)

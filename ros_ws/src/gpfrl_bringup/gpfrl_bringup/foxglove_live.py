@@ -173,7 +173,6 @@ class FoxgloveLive(Node):
         self._incoming: dict[tuple[int, int], _Incoming] = {}
         self._resend: set[str] = set()  # latched topics a client just subscribed to
         self._lock = threading.Lock()  # the server's callbacks come from its own threads
-        self.refused = 0
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.fg_context = foxglove.Context()
         self.server = foxglove.start_server(
@@ -194,11 +193,6 @@ class FoxgloveLive(Node):
             f"foxglove_live: ws://{s.host}:{self.server.port} (Foxglove: Open connection > "
             f"Foxglove WebSocket); clients may publish on {sorted(self._client_topics) or 'none'}"
         )
-
-    @property
-    def port(self) -> int:
-        """The port the server listens on (``port`` 0 picks a free one)."""
-        return int(self.server.port)
 
     # --- topics out ------------------------------------------------------------------------
 
@@ -232,7 +226,7 @@ class FoxgloveLive(Node):
         schema = Schema(name=type_name, encoding=SCHEMA_ENCODING, data=definition.encode())
         channel = Channel(topic, message_encoding=MESSAGE_ENCODING, schema=schema,
                           context=self.fg_context)  # fmt: skip
-        served = _Served(channel, latched=qos.durability.name == "TRANSIENT_LOCAL")
+        served = _Served(channel, latched=qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
         with self._lock:
             self.served[topic] = served
 
@@ -317,9 +311,8 @@ class FoxgloveLive(Node):
                 msg = deserialize_message(bytes(data), incoming.kind)
             else:
                 msg = fill_message(incoming.kind(), json.loads(bytes(data).decode("utf-8")))
-            serialize_message(msg)  # a value out of its field's range fails here
+                serialize_message(msg)  # a value out of its field's range fails here
         except Exception as error:  # what a client sends is not trusted: any failure refuses it
-            self.refused += 1
             self.get_logger().warning(
                 f"client {client.id}: refused a message on {incoming.topic}: {error}",
                 throttle_duration_sec=1.0,

@@ -79,21 +79,23 @@ from gpfrl_bringup import graphs
 from gpfrl_bringup.graph_run import GraphRun, Monitor, driver_status
 from gpfrl_bringup.graphs import NodeSpec
 from gpfrl_core import trials
+from gpfrl_ros.frames import quaternion_yaw
 
 TASKS = ("khepera", *graphs.PLANTS)
 #: ``--link``: the khepera_sim graph's arguments besides the lock-step default
+#: the simulator in real time, the driver free-running at 20 Hz over a fast link, on the
+#: simulator's clock: ``--live`` with the lock-step link (what a person watches)
+REAL_TIME = {"lockstep": False, "rate_hz": 20.0, "command_timeout": 0.5, "request_timeout": 0.25,
+             "max_in_flight": 1}  # fmt: skip
 LINKS: dict[str, dict[str, Any]] = {
     "lockstep": {},
-    "bluetooth": {"lockstep": False, "latency": 0.12, "jitter": 0.03, "rate_hz": 20.0,
-                  "command_timeout": 0.5, "request_timeout": 0.25, "max_in_flight": 12,
-                  "sim_time": False},  # the wall clock, as on the robot: reading ages in ms
+    # behind Bluetooth's round trips, pipelined; on the wall clock, as on the robot (reading
+    # ages in ms)
+    "bluetooth": {**REAL_TIME, "latency": 0.12, "jitter": 0.03, "max_in_flight": 12,
+                  "sim_time": False},
 }
 #: the same link with the driver waiting for each reply (what pipelining is measured against)
 LINKS["bluetooth-stop-and-wait"] = {**LINKS["bluetooth"], "max_in_flight": 1}
-#: ``--live`` with the lock-step link: the simulator in real time instead, the driver
-#: free-running at 20 Hz over a fast link, on the simulator's clock (what a person watches)
-REAL_TIME = {"lockstep": False, "rate_hz": 20.0, "command_timeout": 0.5, "request_timeout": 0.25,
-             "max_in_flight": 1}  # fmt: skip
 
 
 #: what the Khepera demo watches: topic -> (message type, the Watch method that takes it)
@@ -125,10 +127,9 @@ class Watch:
     def pose(self, msg: Any) -> None:
         """``sim/pose`` (geometry_msgs/PoseStamped): the ground truth and its time."""
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        q = msg.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         self.sim_time = t
-        self.poses.append((t, msg.pose.position.x, msg.pose.position.y, yaw))
+        self.poses.append((t, msg.pose.position.x, msg.pose.position.y,
+                           quaternion_yaw(msg.pose.orientation)))  # fmt: skip
 
     def collided(self, msg: Any) -> None:
         """``sim/collisions`` (std_msgs/UInt32, a running count), at the last pose's time."""
@@ -436,11 +437,9 @@ def motor_nodes(nodes: tuple[NodeSpec, ...], task_file: str,
 
 
 def plot_plant(task: str, summary: dict[str, Any], samples: list[Any], path: Path) -> None:
-    import matplotlib
+    from gpfrl_bringup.figures import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     rows = 2 if samples else 1
     fig, axes = plt.subplots(rows, 1, figsize=(7, 2.8 * rows + 0.5), squeeze=False)
     a = axes[0][0]
@@ -692,8 +691,10 @@ def main(argv: list[str] | None = None) -> int:
         code = run.stop() or code
     if args.task == "khepera":
         if not args.no_record:  # whole, where a monitor on a loaded machine may lose a pose
-            sim_time = link_args.get("sim_time", True)  # stamps in simulated time: no ages
-            watch = Watch.from_recording(out / "recording", ages=not sim_time)
+            # the graph's own value: stamps in simulated time give no reading ages
+            driver = next(n for n in nodes if n.name == "khepera_driver")
+            watch = Watch.from_recording(out / "recording",
+                                         ages=not driver.parameters["use_sim_time"])
         figures_from = "monitor" if args.no_record else "recording"
         summary = {**summarise(watch, args.minutes), "figures_from": figures_from,
                    "parameters": params}  # fmt: skip

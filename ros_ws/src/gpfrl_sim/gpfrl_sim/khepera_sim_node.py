@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import math
 import os
 import select
 import threading
@@ -43,7 +42,7 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from gpfrl_ros import ParameterError, declare, param, run, specs
-from gpfrl_ros.frames import compose, inverse, planar_transform, quaternion_yaw
+from gpfrl_ros.frames import compose, inverse, planar_transform, quaternion_yaw, yaw_quaternion
 from gpfrl_ros.parameters import check_value
 from gpfrl_sim.khepera.protocol_server import ProtocolServer
 from gpfrl_sim.khepera.robot_sim import KheperaSim, KheperaSimParams
@@ -352,8 +351,7 @@ class KheperaSimNode(Node):
         msg.header.stamp = stamp
         msg.header.frame_id = self.settings.frame_id
         msg.pose.position.x, msg.pose.position.y = float(sim.pose[0]), float(sim.pose[1])
-        msg.pose.orientation.z = math.sin(sim.pose[2] / 2.0)
-        msg.pose.orientation.w = math.cos(sim.pose[2] / 2.0)
+        msg.pose.orientation = yaw_quaternion(float(sim.pose[2]))
         self.pose_pub.publish(msg)
         if sim.collisions != self._last_collisions:
             self._last_collisions = sim.collisions

@@ -16,6 +16,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from gpfrl_ros.frames import yaw_quaternion
 from gpfrl_sim.khepera.world import World
+from khepera3.robot import IR_FULL_SCALE
 
 OBSTACLE_HEIGHT = 0.06  # m: about the Khepera III's body
 WALL_THICKNESS = 0.006  # m, as drawn (the simulator's walls are lines)
@@ -65,7 +66,7 @@ def world_markers(world: World, frame_id: str = "map", stamp: Time | None = None
             else:
                 m.scale.x = m.scale.y = 2.0 * row[2]
             m.scale.z = 0.001
-            shade = min(1.0, max(0.0, float(row[-1]) / 4000.0))  # a darker floor reads less
+            shade = min(1.0, max(0.0, float(row[-1]) / IR_FULL_SCALE))  # darker reads less
             m.color = ColorRGBA(r=shade, g=shade, b=shade, a=0.8)
             markers.append(m)
     return MarkerArray(markers=markers)

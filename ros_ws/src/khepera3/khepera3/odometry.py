@@ -37,7 +37,8 @@ class Pose2D(NamedTuple):
 
 
 def counter_delta(new: int, old: int) -> int:
-    """Pulses from ``old`` to ``new`` on a 32-bit counter, across a wrap-around."""
+    """Counts from ``old`` to ``new`` on a 32-bit counter (encoder pulses, the ``N`` reply's
+    milliseconds), across a wrap-around."""
     return (new - old + _COUNTER // 2) % _COUNTER - _COUNTER // 2
 
 

@@ -14,9 +14,9 @@
     port: /dev/rfcomm0
     # Baud rate; the link is 8N1 without flow control. The Khepera III talks at 115200.
     baud: 115200
-    # Cycles per second. Each cycle reads the IR readings (N) and the wheel speeds (E),
-    # publishes them, and sends the wheel command (D): three round trips, one after the other
-    # unless max_in_flight pipelines them.
+    # Cycles per second. Each cycle reads the IR readings (N), the wheel speeds (E) and, with
+    # odometry, the wheel positions (R), publishes them, and sends the wheel command (D): three
+    # or four round trips, one after the other unless max_in_flight pipelines them.
     rate_hz: 20.0
     # Seconds without a wheel command (wheel_cmd or cmd_vel) before the wheels are stopped.
     command_timeout: 0.5
@@ -69,8 +69,8 @@
     # step_on_request this makes a run deterministic; on the real robot the wheels keep the
     # previous command while the controller thinks.
     lockstep: false
-    # Requests on their way at once. 1: each request waits for its reply (N, E, D: three round
-    # trips a cycle; over Bluetooth's 100-150 ms that is under 3 cycles/s). More: requests are
+    # Requests on their way at once. 1: each request waits for its reply (N, E, R, D: four round
+    # trips a cycle; over Bluetooth's 100-150 ms that is about 2 cycles/s). More: requests are
     # pipelined, written without waiting and their replies matched in order; each reading is
     # published as soon as its reply comes, each wheel command is sent as soon as it arrives.
     # At 20 Hz and 150 ms round trips about 9 are on their way; 12 leaves room for jitter.

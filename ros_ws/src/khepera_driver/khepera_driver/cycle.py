@@ -133,9 +133,9 @@ class CycleEvents(Protocol):
         cycle's clock)."""
 
     def reading_received(self, ir: IrReply, sent_at: float) -> None:
-        """An IR reply has come (stop-and-wait: before the speeds and positions of its cycle
-        are reported, the reading itself after them); the node takes its time stamp from it
-        when it stamps by the robot's clock."""
+        """An IR reply has come, before anything of its cycle is reported (stop-and-wait: the
+        speeds and positions, then the reading; pipelined: the reading at once); the node takes
+        its time stamp from it when it stamps by the robot's clock."""
 
     def publish_positions(self, left: int, right: int, sent_at: float) -> None:
         """The wheel positions the robot reports (encoder pulses), and when their request was
@@ -474,6 +474,7 @@ class DriverCycle:
             request, reply = got
             self._failures = 0
             if isinstance(reply, IrReply):
+                self.events.reading_received(reply, request.sent_at)
                 self.events.publish_ir(reply, request.sent_at)
                 self._count_cycle()
             elif isinstance(reply, WheelSpeeds):

@@ -50,6 +50,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
@@ -72,12 +73,14 @@ from khepera_msgs.msg import IrReadings, WheelCommand
 
 DIAGNOSTICS_PERIOD = 1.0  # s
 SLOW_WARNING_EVERY = 10.0  # s between warnings that the loop runs below 80 % of rate_hz
-REQUESTS_PER_CYCLE = 3  # N, E, D, one after the other
+REQUESTS_PER_CYCLE = 3  # N, E, D, one after the other (and R with odometry)
 #: Variance of the planar pose's other three axes (z, roll, pitch): known to be zero on the
 #: floor, kept just above zero so that a filter can invert the matrix.
 PLANAR_VARIANCE = 1e-9
 #: Noise sd (m/s) of a wheel speed the robot reports, for the twist's covariance.
 WHEEL_SPEED_SD = 0.005
+#: The planar pose's x, y and yaw among odom's six axes (x, y, z, roll, pitch, yaw).
+PLANAR_AXES = (0, 1, 5)
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # as tf2 publishes /tf
 TF_STATIC_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
@@ -176,6 +179,11 @@ class KheperaDriver(Node):
         )
         self._odom_connects = 0  # the connection the positions' baseline is from
         self._speeds = (0.0, 0.0)  # m/s, the last the robot reported (odom's twist)
+        # v = (l + r) / 2 and w = (r - l) / b of two wheels with WHEEL_SPEED_SD each; the
+        # three axes a planar robot cannot move in, just above zero
+        self._twist_covariance = np.diag([WHEEL_SPEED_SD**2 / 2.0, *[PLANAR_VARIANCE] * 4,
+                                          2.0 * WHEEL_SPEED_SD**2 / s.wheel_base**2]
+                                         ).ravel().tolist()  # fmt: skip
         self.odom_pub = self.create_publisher(Odometry, "odom", 10) if s.odometry else None
         self.tf_pub = (self.create_publisher(TFMessage, "/tf", TF_QOS)
                        if s.odometry and s.publish_tf else None)  # fmt: skip
@@ -253,7 +261,7 @@ class KheperaDriver(Node):
 
     def reading_received(self, ir: IrReply, sent_at: float) -> None:
         """Stamping by the robot's clock: the reply's time stamp is the cycle's time."""
-        if not self.robot_stamps or ir.timestamp == self._robot_ms:
+        if not self.robot_stamps:
             return
         if self._robot_ms is None:
             self._robot_ns = ir.timestamp * 1_000_000
@@ -275,7 +283,6 @@ class KheperaDriver(Node):
         return Time(nanoseconds=round(sent_at * 1e9) + self._clock_offset).to_msg()
 
     def publish_ir(self, ir: IrReply, sent_at: float) -> int:
-        self.reading_received(ir, sent_at)  # (pipelined: not said before)
         stamp = self.stamp(sent_at)
         scale = self.settings.ir_full_scale
         readings = IrReadings(names=list(robot.IR_NAMES), raw=list(ir.values),
@@ -318,22 +325,12 @@ class KheperaDriver(Node):
         msg.header.frame_id = s.odom_frame
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation = yaw_quaternion(theta)
-        cov = self.odom.covariance  # x, y, theta into the 6 x 6 of x, y, z, roll, pitch, yaw
-        pose_cov = [0.0] * 36
-        for row, i in enumerate((0, 1, 5)):
-            for col, j in enumerate((0, 1, 5)):
-                pose_cov[6 * i + j] = float(cov[row, col])
-        for i in (2, 3, 4):
-            pose_cov[7 * i] = PLANAR_VARIANCE
-        msg.pose.covariance = pose_cov
+        pose_cov = np.diag([0.0, 0.0, *[PLANAR_VARIANCE] * 3, 0.0])  # z, roll, pitch: floor
+        pose_cov[np.ix_(PLANAR_AXES, PLANAR_AXES)] = self.odom.covariance  # x, y, theta
+        msg.pose.covariance = pose_cov.ravel().tolist()
         v, w = body_twist(*self._speeds, s.wheel_base)
         msg.twist.twist.linear.x, msg.twist.twist.angular.z = v, w
-        twist_cov = [0.0] * 36
-        twist_cov[0] = WHEEL_SPEED_SD**2 / 2.0  # the mean of two wheels
-        twist_cov[35] = 2.0 * WHEEL_SPEED_SD**2 / s.wheel_base**2  # their difference / base
-        for i in (1, 2, 3, 4):
-            twist_cov[7 * i] = PLANAR_VARIANCE
-        msg.twist.covariance = twist_cov
+        msg.twist.covariance = self._twist_covariance
         assert self.odom_pub is not None  # the cycle reads R only with odometry
         self.odom_pub.publish(msg)
         if self.tf_pub is not None:
@@ -365,8 +362,8 @@ class KheperaDriver(Node):
                     f"trips of {st.mean_rtt * 1000:.0f} ms, " + (
                         f"up to {s.max_in_flight} requests in flight, "
                         f"{counts['pipeline_full']} skipped for want of room" if cycle.pipelined
-                        else f"{REQUESTS_PER_CYCLE} requests a cycle one after the other: "
-                        "max_in_flight > 1 pipelines them") + ")",
+                        else f"{REQUESTS_PER_CYCLE + int(s.odometry)} requests a cycle one "
+                        "after the other: max_in_flight > 1 pipelines them") + ")",
                     throttle_duration_sec=SLOW_WARNING_EVERY)  # fmt: skip
         else:
             status.level, status.message = DiagnosticStatus.OK, "connected"
