@@ -42,8 +42,9 @@ def run(
     """
     state = np.zeros(4)
     r = np.zeros(1)
+    scale = np.ones(s.P.shape[0])  # exploration as configured
     reset_kernel(c, s, state)
-    act_kernel(c, s, rng)
+    act_kernel(c, s, rng, scale)
     trials = 0
     steps = 0
     total = 0
@@ -93,4 +94,4 @@ def run(
                 theta_stats[1] = math.sqrt(sq_sum / steps)
                 theta_stats[2] = th_max - th_min
                 return BALANCED, trials + 1, total
-        act_kernel(c, s, rng)
+        act_kernel(c, s, rng, scale)

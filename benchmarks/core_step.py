@@ -45,8 +45,9 @@ def walk_loop(c: Params, s: State, rng: np.random.Generator, n: int) -> int:
     """``n`` learning steps on a random walk; returns the number of episodes."""
     x = np.zeros(4)
     r = np.zeros(1)
+    scale = np.ones(s.P.shape[0])  # exploration as configured
     reset_kernel(c, s, x)
-    act_kernel(c, s, rng)
+    act_kernel(c, s, rng, scale)
     episodes = 1
     for _ in range(n):
         failed = False
@@ -60,7 +61,7 @@ def walk_loop(c: Params, s: State, rng: np.random.Generator, n: int) -> int:
             x[:] = 0.0
             reset_kernel(c, s, x)
             episodes += 1
-        act_kernel(c, s, rng)
+        act_kernel(c, s, rng, scale)
     return episodes
 
 

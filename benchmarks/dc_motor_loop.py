@@ -47,7 +47,7 @@ def choose(c: Params, s: State, rng: np.random.Generator, b: BenchParams) -> flo
     ``random(range)`` is not a core option, so it is added here when ``noise_range`` > 0 (the
     faithful variant ``appendix_c_noise`` only: it is not combined with a sign credit).
     """
-    act_kernel(c, s, rng)
+    act_kernel(c, s, rng, np.ones(s.P.shape[0]))  # exploration as configured
     if b.noise_range > 0.0:
         z = b.noise_range * (rng.random() - 0.5) / 100.0
         s.u[0] = c.high if s.P[0] + z > c.threshold else c.low

@@ -80,6 +80,7 @@ def play(
     """
     raw = np.zeros(2)
     r = np.zeros(s.p.shape[0])
+    scale = np.ones(s.p.shape[0])  # exploration as configured
     cut = 0
     for trial in range(t.steps_out.shape[0]):
         m, n = gridworld.trial_start(g, t.random_starts, t.rng_env)
@@ -92,7 +93,7 @@ def play(
         steps = 0
         done = False
         while not done and steps < t.max_steps:
-            a = act_matlab(c, s, t.rng) if matlab_max else act_kernel(c, s, t.rng)
+            a = act_matlab(c, s, t.rng) if matlab_max else act_kernel(c, s, t.rng, scale)
             m_new, n_new, reward, done = gridworld.step(m, n, a, g, t.rng_env)
             r[:] = 0.0
             r[a] = reward

@@ -151,6 +151,10 @@ _FRONT3 = [
 ]  # fmt: skip
 _FRONT3_REFLEX = {"inputs": _FRONT3, "actor": {"prior": [
     _REFLEX, _prior("front", 2, "turn_right", 1.0, fixed=True)]}}  # fmt: skip
+_SPREAD = {"reach": 0.4, "reach_window": 20.0, "reach_measure": "spread"}
+_ESCAPE = {"reach": 0.3, "reach_progress": False}
+_OU03 = {"exploration": {"width": "constant", "sigma0": 0.3, "correlation": 0.95}}
+_MIRROR = (("front_left", "front_right"), ("turn_left", "turn_right"))
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -287,6 +291,34 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # charge turn right in "front-left near", where turning right is the way away
     "default_circ_clear15": ("khepera_avoidance", {"circling_clear": 0.15}, {}),
     "default_circ_clear30": ("khepera_avoidance", {"circling_clear": 0.3}, {}),
+    # the progress term paying in full only while the robot gets at least `reach` m from where
+    # it was 10 s before (dead-reckoned from the reported wheel speeds): pocket loops pay little
+    "default_reach03": ("khepera_avoidance", {"reach": 0.3}, {}),
+    "default_reach05": ("khepera_avoidance", {"reach": 0.5}, {}),
+    # declared left-right symmetry (learner `mirror`): each weight tied to its mirror image's,
+    # so that what is learned with an obstacle on one side is learned on the other (the held
+    # reflex and its image untied)
+    "default_mirror": ("khepera_avoidance", {}, {"mirror": _MIRROR}),
+    "front3_mirror": ("khepera_avoidance", {}, {**_FRONT3_REFLEX, "mirror": _MIRROR}),
+    # exploration (correlated noise, width 0.3, about 1 s) opening only while the robot stays
+    # put (task reach_explore: the reach factor of 0.3 m in 10 s under the level named), also
+    # in a frozen policy; the progress term unscaled
+    "default_escape05": ("khepera_avoidance", {**_ESCAPE, "reach_explore": 0.5}, _OU03),
+    "default_escape08": ("khepera_avoidance", {**_ESCAPE, "reach_explore": 0.8}, _OU03),
+    # the same with the spread of the last 20 s of poses (half a pocket's length for a shuttle
+    # between its ends, which a 10 s chord misses): under 0.4 m the progress term pays less /
+    # the exploration opens (under 0.6 of it)
+    "default_spread": ("khepera_avoidance", _SPREAD, {}),
+    "default_spread_escape": ("khepera_avoidance", {**_SPREAD, "reach_progress": False,
+                                                    "reach_explore": 0.6}, _OU03),
+    # the same exploration for the turning agents only (driving on or backing off at random
+    # beside an obstacle is what collides)
+    "default_spread_escape_turns": ("khepera_avoidance", {
+        **_SPREAD, "reach_progress": False, "reach_explore": 0.6,
+        "reach_explore_agents": (2, 3)}, _OU03),
+    "front3_spread_escape_turns": ("khepera_avoidance", {
+        **_SPREAD, "reach_progress": False, "reach_explore": 0.6,
+        "reach_explore_agents": (2, 3)}, {**_FRONT3_REFLEX, **_OU03}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
@@ -315,22 +347,27 @@ def resolve_world(spec: str) -> World:
     return worldgen.from_spec(spec)
 
 
-def start_pose(world: World, seed: int) -> tuple[float, float, float]:
-    """Run ``seed``'s random start pose in ``world``."""
-    return worldgen.random_start(world, worldgen.start_generator(seed))
+def start_pose(world: World, seed: int,
+               passage: float = worldgen.PASSAGE_MARGIN) -> tuple[float, float, float]:
+    """Run ``seed``'s random start pose in ``world``, in its room at large (``passage``: see
+    :func:`gpfrl_sim.khepera.worldgen.random_start`; 0: the starts before issue 14's last
+    change, which could lie in a pocket left only through a gap the body barely fits)."""
+    return worldgen.random_start(world, worldgen.start_generator(seed), passage=passage)
 
 
 def run(variant: str, world: str, seed: int, minutes: float, random_start: bool = False,
         friction: float | None = None, policy: str | None = None,
-        save_policy: str | None = None) -> dict[str, Any]:  # fmt: skip
+        save_policy: str | None = None,
+        passage: float = worldgen.PASSAGE_MARGIN) -> dict[str, Any]:  # fmt: skip
     """One run; the metrics of the module docstring and its score
     (:func:`benchmarks.khepera_scoring.score`). Cycle ``i``'s ``N`` moves the robot for
     one period (with the answer to reading ``i - 1``; at rest in the first), then reads.
     ``world``: :func:`resolve_world`'s spec; ``random_start``: :func:`start_pose`;
     ``friction``: the simulator's ``contact_friction``; ``policy``: a saved policy run
-    frozen; ``save_policy``: where to save the learned one at the end."""
+    frozen; ``save_policy``: where to save the learned one at the end; ``passage``:
+    :func:`start_pose`'s."""
     w = resolve_world(world)
-    start = start_pose(w, seed) if random_start else None
+    start = start_pose(w, seed, passage) if random_start else None
     model = None
     if friction is not None:
         model = KheperaSimParams(firmware_version=GraphSettings().firmware_version,
@@ -504,6 +541,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="random start poses in the shipped worlds (always with --split)")
     parser.add_argument("--friction", type=float, default=None,
                         help="the simulator's contact_friction (< 0: stop dead; default 0.3)")
+    parser.add_argument("--passage", type=float, default=worldgen.PASSAGE_MARGIN,
+                        help="random starts only where passages of this clearance (m, beyond "
+                        "the body) join the room at large; 0: any gap the body fits, the "
+                        "starts before (default %(default)s)")
     parser.add_argument("--transfer", action="store_true",
                         help="also run each learned policy frozen in the other characters")
     parser.add_argument("--transfer-variants", nargs="+", default=None,
@@ -516,6 +557,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.minutes < 1 or args.workers < 1:
         parser.error("--seeds, --minutes and --workers must be at least 1")
+    if not (math.isfinite(args.passage) and 0.0 <= args.passage <= 0.1):
+        parser.error(f"--passage: a clearance in [0, 0.1] m, got {args.passage}")
     if args.split is None:
         if args.transfer:
             parser.error("--transfer needs --split (it runs across the generated characters)")
@@ -552,7 +595,8 @@ def main_split(args: Any, seeds: range) -> int:
     """The held-out (or tuning) evaluation over generated worlds (module docstring)."""
     params = {"split": args.split, "variants": args.variants, "characters": args.characters,
               "worlds": args.worlds or [], "seeds": list(seeds), "minutes": args.minutes,
-              "random_start": True, "contact_friction": args.friction, "transfer": args.transfer,
+              "random_start": True, "passage_m": args.passage,
+              "contact_friction": args.friction, "transfer": args.transfer,
               "transfer_variants": args.transfer_variants, "transfer_runs": args.transfer_runs,
               "control_period_s": PERIOD, "out": args.out, "tune_seeds": [0, 99],
               "eval_seeds": [1000, 1999], "start_stream": worldgen.START_STREAM}  # fmt: skip
@@ -572,7 +616,7 @@ def main_split(args: Any, seeds: range) -> int:
                 save = str(policies / f"{v}_{w.replace(':', '_')}.npz") if keep else None
                 jobs.append({"variant": v, "world": w, "seed": k, "minutes": args.minutes,
                              "random_start": True, "friction": args.friction,
-                             "save_policy": save})  # fmt: skip
+                             "save_policy": save, "passage": args.passage})  # fmt: skip
     runs = _pool_runs(jobs, args.workers, "runs")
     keys = [(v, c) for v in args.variants for c, _ in groups]
     summary = report_split(args, runs, keys, "")
@@ -583,7 +627,7 @@ def main_split(args: Any, seeds: range) -> int:
         n = min(args.transfer_runs or len(seeds), len(seeds))
         frozen = [{"variant": v, "world": f"{target}:{k}", "seed": k, "minutes": args.minutes,
                    "random_start": True, "friction": args.friction,
-                   "policy": str(policies / f"{v}_{c}_{k}.npz")}
+                   "policy": str(policies / f"{v}_{c}_{k}.npz"), "passage": args.passage}
                   for v in transferred for c in args.characters for k in list(seeds)[:n]
                   for target in args.characters if target != c]  # fmt: skip
         transfer_runs = _pool_runs(frozen, args.workers, "frozen runs")

@@ -229,7 +229,7 @@ class KheperaInProcess:
         same_cycle = published.wheels is not None and published.wheels_stamp >= published.stamp
         wheels = published.wheels * WHEEL_RADIUS if same_cycle else None
         observation = KheperaObservation(np.asarray(published.proximity, dtype=np.float64),
-                                         wheels)  # fmt: skip
+                                         wheels, published.stamp * 1e-9)  # fmt: skip
         step = self.runner.step(observation)
         if step.command is None:
             raise RuntimeError("the learner gave no command")  # the Khepera task never fails

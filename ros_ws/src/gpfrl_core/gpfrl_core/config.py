@@ -286,6 +286,12 @@ class LearnerConfig:
     exploration: ExplorationConfig = ExplorationConfig()
     #: Seed of the learner's random generator (exploration and random picks).
     seed: int = 0
+    #: Declared symmetry: pairs of names (two inputs, or two agents) that swap in the mirror
+    #: image of a state (a robot symmetric left to right: [front_left, front_right],
+    #: [turn_left, turn_right]). Each actor and critic weight is tied to its image's (the rule
+    #: with the paired inputs' functions swapped, the agent swapped): every step teaches both.
+    #: Weights held by a fixed prior, and their images, are not tied. Empty: none.
+    mirror: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         if not self.inputs:
@@ -321,6 +327,25 @@ class LearnerConfig:
                 raise ConfigError(f"{where}.agent: no agent named {prior.agent!r}")
         if self.seed < 0:
             raise ConfigError(f"seed: must be >= 0, got {self.seed}")
+        self._check_mirror()
+
+    def _check_mirror(self) -> None:
+        inputs = {inp.name: inp for inp in self.inputs}
+        seen: set[str] = set()
+        for n, pair in enumerate(self.mirror):
+            where = f"mirror[{n}]"
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ConfigError(f"{where}: needs two different names, got {list(pair)}")
+            if seen & set(pair):
+                raise ConfigError(f"{where}: {sorted(seen & set(pair))[0]!r} is paired twice")
+            seen |= set(pair)
+            if all(name in inputs for name in pair):
+                a, b = (inputs[name] for name in pair)
+                if len(a.mfs) != len(b.mfs):
+                    raise ConfigError(f"{where}: inputs {pair[0]!r} and {pair[1]!r} need as "
+                                      "many membership functions")  # fmt: skip
+            elif not all(name in self.agents for name in pair):
+                raise ConfigError(f"{where}: {list(pair)} are not two inputs nor two agents")
 
     @property
     def n_rules(self) -> int:

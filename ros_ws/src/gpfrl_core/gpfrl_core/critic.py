@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core.actor import clamp
+from gpfrl_core.actor import add_steps
 from gpfrl_core.jit import kernel
 
 #: Forms of the internal reinforcement.
@@ -55,10 +55,14 @@ def critic_update(
     credit: NDArray[np.float64],
     lo: float,
     hi: float,
+    mirror: NDArray[np.int64],
 ) -> None:
     """Eq. 5.19 with ``sign`` = -1: ``v_jk -= beta' * rbar_k * M_j``; with ``sign`` = +1 the
-    temporal-difference direction. ``v`` is clamped to ``[lo, hi]`` (appendix D: +-10)."""
+    temporal-difference direction. ``v`` is clamped to ``[lo, hi]`` (appendix D: +-10).
+    ``mirror`` ties weights (:func:`gpfrl_core.actor.add_steps`)."""
     J, K = v.shape
+    step = np.empty(J * K)
     for j in range(J):
         for k in range(K):
-            v[j, k] = clamp(v[j, k] + sign * beta * rbar[k] * credit[j], lo, hi)
+            step[j * K + k] = sign * beta * rbar[k] * credit[j]
+    add_steps(v, step, lo, hi, mirror)

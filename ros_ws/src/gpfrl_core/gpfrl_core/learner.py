@@ -83,6 +83,8 @@ class Params(NamedTuple):
     has_fixed: bool  # any weight held by a fixed prior (actor.prior[].fixed)
     fixed: NDArray[np.float64]  # (J, K) 1 where the weight is held, else 0
     w_fixed: NDArray[np.float64]  # (J, K) the held weights (the initial ones)
+    mirror_w: NDArray[np.int64]  # (J K,) or (0,): each actor weight's tied partner, -1 none
+    mirror_v: NDArray[np.int64]  # (J K,) or (0,): the same for the critic's weights
     noise_kind: int
     noise_scale: float
     noise_clip: float
@@ -188,13 +190,14 @@ def observe_kernel(
         actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
         actor.gradient_factors(s.w, s.rho, c.s_kind, c.gradient, c.rho_guard, s.g)
     g = s.g_prev if c.trace_b else s.g
-    actor.actor_update(s.w, c.alpha, s.rbar, s.e, g, c.w_lo, c.w_hi)
+    actor.actor_update(s.w, c.alpha, s.rbar, s.e, g, c.w_lo, c.w_hi, c.mirror_w)
     if c.has_fixed:  # the reflexes of fixed priors stay as declared
         for j in range(s.w.shape[0]):
             for k in range(s.w.shape[1]):
                 if c.fixed[j, k] != 0.0:
                     s.w[j, k] = c.w_fixed[j, k]
-    critic.critic_update(s.v, c.beta, c.critic_sign, s.rbar, s.trace, c.v_lo, c.v_hi)
+    critic.critic_update(s.v, c.beta, c.critic_sign, s.rbar, s.trace, c.v_lo, c.v_hi,
+                         c.mirror_v)  # fmt: skip
     if c.trace_b:
         if terminal:
             s.g_prev.fill(0.0)
@@ -212,12 +215,14 @@ def observe_kernel(
 
 
 @kernel
-def act_kernel(c: Params, s: State, rng: np.random.Generator) -> int:
-    """Choose an action in the current state; returns the chosen agent (-1: continuous)."""
+def act_kernel(c: Params, s: State, rng: np.random.Generator,
+               scale: NDArray[np.float64]) -> int:  # fmt: skip
+    """Choose an action in the current state; returns the chosen agent (-1: continuous).
+    ``scale[k]`` multiplies agent k's exploration width (1: as configured)."""
     actor.success_probabilities(s.w, c.s_kind, c.normalise_rho, s.rho)
     actor.action_probabilities(s.M, s.rho, s.P)
     for k in range(s.P.shape[0]):
-        s.sigma[k] = exploration.noise_width(
+        s.sigma[k] = scale[k] * exploration.noise_width(
             c.noise_kind, s.p_old[k], s.P[k], c.sigma0, c.noise_baseline
         )
         z = rng.standard_normal() if c.noise_kind != exploration.NOISE_NONE else 0.0
@@ -243,10 +248,11 @@ def step_kernel(
     r: NDArray[np.float64],
     terminal: bool,
     rng: np.random.Generator,
+    scale: NDArray[np.float64],
 ) -> int:
     """:func:`observe_kernel` then :func:`act_kernel` in one call (one pass of Table 5.1)."""
     observe_kernel(c, s, raw, r, terminal)
-    return act_kernel(c, s, rng)
+    return act_kernel(c, s, rng, scale)
 
 
 def initial_weights(cfg: LearnerConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -268,9 +274,44 @@ def initial_weights(cfg: LearnerConfig) -> tuple[NDArray[np.float64], NDArray[np
     return w, fixed
 
 
+def mirror_partners(cfg: LearnerConfig) -> NDArray[np.int64]:
+    """Each weight's image under the declared ``mirror`` (flat index ``j * K + k`` of the rule
+    with the paired inputs' functions swapped and the agent swapped; -1 where a weight is its
+    own image), or an empty array without ``mirror``."""
+    if not cfg.mirror:
+        return np.zeros(0, dtype=np.int64)
+    names = [inp.name for inp in cfg.inputs]
+    offsets = np.cumsum([0] + [len(inp.mfs) for inp in cfg.inputs])
+    swap_input = list(range(len(names)))
+    swap_agent = list(range(len(cfg.agents)))
+    for a, b in cfg.mirror:
+        table, index = (swap_input, names) if a in names else (swap_agent, list(cfg.agents))
+        table[index.index(a)], table[index.index(b)] = index.index(b), index.index(a)
+    rules = fuzzy.rule_grid([len(inp.mfs) for inp in cfg.inputs])
+    local = rules - offsets[:-1]  # each rule's function of each input, from 0
+    row_of = {tuple(row): j for j, row in enumerate(local.tolist())}
+    K = len(cfg.agents)
+    partner = np.full(len(rules) * K, -1, dtype=np.int64)
+    for j, row in enumerate(local.tolist()):
+        image = [0] * len(row)
+        for i, m in enumerate(row):
+            image[swap_input[i]] = m
+        jm = row_of[tuple(image)]
+        for k in range(K):
+            if (jm, swap_agent[k]) != (j, k):
+                partner[j * K + k] = jm * K + swap_agent[k]
+    return partner
+
+
 def make_params(cfg: LearnerConfig) -> Params:
     """The kernels' form of a configuration."""
     w0, fixed = initial_weights(cfg)
+    mirror_v = mirror_partners(cfg)
+    mirror_w = mirror_v.copy()
+    if mirror_w.size:  # a held weight and its image learn apart (the image from itself)
+        held = np.flatnonzero(fixed.ravel())
+        mirror_w[mirror_w[held][mirror_w[held] >= 0]] = -1
+        mirror_w[held] = -1
     mfs = [(i, mf) for i, inp in enumerate(cfg.inputs) for mf in inp.mfs]
     inf = float("inf")
     w_lo, w_hi = cfg.actor.clamp or (-inf, inf)
@@ -316,6 +357,8 @@ def make_params(cfg: LearnerConfig) -> Params:
         has_fixed=bool(fixed.any()),
         fixed=fixed,
         w_fixed=w0 * fixed,
+        mirror_w=mirror_w,
+        mirror_v=mirror_v,
         noise_kind=exploration.NOISE_WIDTHS[cfg.exploration.width],
         noise_scale=cfg.exploration.scale,
         noise_clip=cfg.exploration.clip if cfg.exploration.clip is not None else inf,
@@ -372,6 +415,10 @@ class GPFRL:
         self.state: State = make_state(self.config)
         self.rng: np.random.Generator = np.random.Generator(np.random.PCG64(self.config.seed))
         self._r = np.zeros(self.n_agents)
+        #: Factor on the exploration widths at the next action, one for every agent or one
+        #: per agent (1: as configured); a task may set it each step (the runner copies the
+        #: task's ``exploration_scale``).
+        self.exploration_scale: float | ArrayLike = 1.0
 
     # --- sizes -------------------------------------------------------------------------------
     @property
@@ -402,13 +449,14 @@ class GPFRL:
 
     def act(self) -> NDArray[np.float64]:
         """Choose an action in the current state; returns a copy of the action values ``u``."""
-        act_kernel(self.params, self.state, self.rng)
+        act_kernel(self.params, self.state, self.rng, self._scales())
         return self.state.u.copy()
 
     def step(self, x: ArrayLike, r: ArrayLike, terminal: bool = False) -> NDArray[np.float64]:
         """:meth:`observe` then :meth:`act`: one pass of Table 5.1's inner loop."""
         step_kernel(
-            self.params, self.state, self._inputs(x), self._reward(r), bool(terminal), self.rng
+            self.params, self.state, self._inputs(x), self._reward(r), bool(terminal), self.rng,
+            self._scales(),
         )
         return self.state.u.copy()
 
@@ -517,6 +565,18 @@ class GPFRL:
             target[...] = _read_npy(zf, f"state_{name}.npy", path, _expect(target))
         learner.rng.bit_generator.state = json.loads(_read_text(zf, "rng.npy", path))
         return learner
+
+    def _scales(self) -> NDArray[np.float64]:
+        """``exploration_scale`` as one factor per agent (ValueError for a bad one)."""
+        try:
+            scale = np.broadcast_to(np.asarray(self.exploration_scale, dtype=np.float64),
+                                    (self.n_agents,))  # fmt: skip
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"exploration_scale: one number or one per agent "
+                             f"({self.n_agents}), got {self.exploration_scale!r}") from exc
+        if not np.all(np.isfinite(scale) & (scale >= 0.0)):
+            raise ValueError(f"exploration_scale must be finite and >= 0, got {scale.tolist()}")
+        return np.ascontiguousarray(scale)
 
     # --- input checks ------------------------------------------------------------------------
     def _inputs(self, x: ArrayLike) -> NDArray[np.float64]:

@@ -190,10 +190,12 @@ class KheperaAdapter(Adapter):
             self.wheels, self.wheels_stamp = wheels, stamp
 
     def on_ir(self, msg: IrReadings) -> None:
-        same_cycle = self.wheels_stamp >= Time.from_msg(msg.header.stamp).nanoseconds
+        stamp = Time.from_msg(msg.header.stamp).nanoseconds
+        same_cycle = self.wheels_stamp >= stamp
         self.answering = msg.header.stamp
         self.deliver(KheperaObservation(np.asarray(msg.proximity, dtype=np.float64),
-                                        self.wheels if same_cycle else None))  # fmt: skip
+                                        self.wheels if same_cycle else None,
+                                        stamp * 1e-9))  # fmt: skip
 
     def send(self, command: np.ndarray) -> None:
         msg = WheelCommand(left=float(command[0]), right=float(command[1]))

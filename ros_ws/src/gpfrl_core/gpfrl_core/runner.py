@@ -77,6 +77,8 @@ class Runner:
     def step(self, observation: Any) -> Step:
         """Learn from one observation and return the command for it."""
         x = self.task.observe(observation)
+        # a task may widen or narrow the learner's exploration for this step
+        self.learner.exploration_scale = getattr(self.task, "exploration_scale", 1.0)
         new_trial = False
         if self._start:
             self._start = False

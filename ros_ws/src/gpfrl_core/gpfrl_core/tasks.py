@@ -11,6 +11,8 @@ learner configuration and the task's own settings. Everything here is plain Pyth
 
 from __future__ import annotations
 
+import math
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,11 +32,18 @@ from gpfrl_core.config import (
     shipped_file,
     shipped_learner,
 )
+from khepera3.odometry import Pose2D, WheelOdometry
 from khepera3.robot import RING_HEADINGS_DEG, TOP_WHEEL_SPEED, limit_wheels
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
 STALL_MIN_SPEED = 0.25
+#: Longest time (s) between two readings the reach factor's dead reckoning integrates over (a
+#: longer gap, a dropped link, moves the pose by this much of the wheel speeds).
+_LONGEST_GAP = 0.5
+#: Most poses the reach factor keeps (a 20 s window at 200 readings a second; beyond, the
+#: window is shorter).
+_TRAIL_MAX = 4096
 
 # --- plausible bounds of what the plants report (SI): a value beyond them is a broken message,
 # not a state, and is refused (each is several times anything its plant can reach).
@@ -114,6 +123,30 @@ class KheperaTaskConfig:
     #: max(0, 1 - front / progress_clear), front the region nearest ahead. Driving on toward an
     #: obstacle then pays nothing before it is a collision. 0: off (it always pays).
     progress_clear: float = 0.0
+    #: The progress term for travelling forward pays in full only while the robot gets away
+    #: from where it was: times the reach factor min(1, d / reach), d how far (m, by
+    #: reach_measure) the dead-reckoned pose (the reported wheel speeds integrated over the
+    #: readings' stamps) got in the last reach_window seconds (reach scaled down while less
+    #: time has passed). Loops and shuttles in a pocket then pay little. 0: off.
+    reach: float = 0.0
+    #: The window (s) of the reach factor.
+    reach_window: float = 10.0
+    #: How far the robot got in the window: chord, the distance from the pose a window
+    #: before; spread, the largest distance of the window's poses from their mean (a shuttle
+    #: between a pocket's two ends has a chord of up to its length, a spread of half of it).
+    reach_measure: str = field(default="chord", metadata=choices("chord", "spread"))
+    #: The reach factor scales the progress term (False: it only drives reach_explore).
+    reach_progress: bool = True
+    #: The learner's exploration opens as the robot stays put: its widths times
+    #: clip(1 - reach factor / reach_explore, 0, 1), so none while it gets away and in full
+    #: where it has not left the spot (a loop in a pocket, a shuttle); a frozen policy's too.
+    #: Needs reach and a learner with exploration noise. 0: off (widths as configured).
+    reach_explore: float = 0.0
+    #: The agents (indices) whose exploration reach_explore opens; empty: every agent.
+    reach_explore_agents: tuple[int, ...] = ()
+    #: Seconds between readings for the dead reckoning when a reading carries no stamp (the
+    #: graph's control period).
+    reading_period: float = 0.05
     #: Subtracted per step: turning x |left - right| / (2 max), against spinning in place.
     turning: float = 0.0
     #: Subtracted per step from the agent of the region on the side the robot keeps turning
@@ -174,8 +207,10 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.headings_deg: needs the ring sensors' headings")
         if not 0.0 < self.threshold <= 1.0:
             raise ConfigError(f"{path}.threshold: must be in (0, 1], got {self.threshold}")
-        if any(not 0 <= k < n_inputs for k in self.progress_agents):
-            raise ConfigError(f"{path}.progress_agents: agent indices are 0..{n_inputs - 1}")
+        for name in ("progress_agents", "reach_explore_agents"):
+            if any(not 0 <= k < len(self.regions_deg) for k in getattr(self, name)):
+                raise ConfigError(f"{path}.{name}: agent indices are "
+                                  f"0..{len(self.regions_deg) - 1}")  # fmt: skip
         if self.max_wheel_speed <= 0.0 or self.output_scale <= 0.0:
             raise ConfigError(f"{path}: max_wheel_speed and output_scale must be > 0")
         if not self.robot_limit >= 0.0:
@@ -199,6 +234,16 @@ class KheperaTaskConfig:
         if not 0.0 <= self.progress_clear <= 1.0:
             raise ConfigError(f"{path}.progress_clear: must be in [0, 1], "
                               f"got {self.progress_clear}")  # fmt: skip
+        if not 0.0 <= self.reach_explore <= 1.0:
+            raise ConfigError(f"{path}.reach_explore: must be in [0, 1], "
+                              f"got {self.reach_explore}")  # fmt: skip
+        if self.reach_explore > 0.0 and self.reach == 0.0:
+            raise ConfigError(f"{path}.reach_explore: needs reach (> 0)")
+        for name in ("reach", "reach_window", "reading_period"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0) or (name != "reach" and value == 0.0):
+                bound = ">= 0" if name == "reach" else "> 0"
+                raise ConfigError(f"{path}.{name}: must be finite and {bound}, got {value}")
         for name in ("smoothing", "hold", "circling_decay"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ConfigError(f"{path}.{name}: must be in [0, 1), got {getattr(self, name)}")
@@ -242,6 +287,12 @@ class KheperaAvoidance:
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
         self._held: NDArray[np.float64] | None = None
+        # the reach factor's dead reckoning: the pose, the last stamp, (time, x, y) per reading
+        self._odometry = WheelOdometry(travel_variance=0.0)
+        self._stamp: float | None = None
+        self._elapsed = 0.0
+        self._trail: deque[tuple[float, float, float]] = deque(maxlen=_TRAIL_MAX)
+        self._reach_factor = 1.0
 
     def measured_wheels(self, wheels: ArrayLike) -> None:
         """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms
@@ -262,6 +313,31 @@ class KheperaAvoidance:
         """T, the circling term's averaged signed turn (positive to the left; see
         ``circling``), as :meth:`observe` last updated it."""
         return self._turn
+
+    @property
+    def reach_pose(self) -> Pose2D:
+        """The reach factor's dead-reckoned pose (from where the first reading was taken)."""
+        return self._odometry.pose
+
+    @property
+    def reach_factor(self) -> float:
+        """The reach factor of the progress term (see ``reach``) as :meth:`observe` last set it
+        (1 without ``reach``)."""
+        return self._reach_factor
+
+    @property
+    def exploration_scale(self) -> float | NDArray[np.float64]:
+        """The factor on the learner's exploration widths for this reading, one or one per
+        agent (``reach_explore``; 1 without it)."""
+        level = self.cfg.reach_explore
+        if level <= 0.0:
+            return 1.0
+        scale = min(1.0, max(0.0, 1.0 - self._reach_factor / level))
+        if not self.cfg.reach_explore_agents:
+            return scale
+        per_agent = np.zeros(len(self.cfg.regions_deg))
+        per_agent[list(self.cfg.reach_explore_agents)] = scale
+        return per_agent
 
     def inputs(self, proximity: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.3 (or the weighted maximum of ``clustering: max``): region readings from the
@@ -289,6 +365,8 @@ class KheperaAvoidance:
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
         if bonus > 0.0 and self.cfg.progress_clear > 0.0:
             bonus *= max(0.0, 1.0 - regions[self._front] / self.cfg.progress_clear)
+        if bonus > 0.0 and self.cfg.reach_progress:
+            bonus *= self._reach_factor
         bonus -= self.cfg.turning * abs(left - right) / (2.0 * vmax)
         if self.cfg.progress_agents:
             r[list(self.cfg.progress_agents)] += bonus
@@ -334,11 +412,14 @@ class KheperaAvoidance:
         """The regions (eq. 6.3) of a reading (and, with ``turn_input``, the averaged turn
         last), after noting the wheel speeds reported with it.
         ValueError, and nothing noted, unless the reading has at least n_sensors values, each
-        in [0, 1] (normalised), and the speeds pass :func:`check_wheels`."""
+        in [0, 1] (normalised), the speeds pass :func:`check_wheels` and the stamp, if any, is
+        finite."""
         ir = np.asarray(observation.proximity, dtype=np.float64)
         if ir.ndim != 1 or ir.size < self.n_sensors or not np.all((ir >= 0.0) & (ir <= 1.0)):
             raise ValueError(f"expected at least {self.n_sensors} finite IR readings in [0, 1], "
                              f"got {np.round(ir, 3).tolist()}")  # fmt: skip
+        if observation.stamp is not None and not math.isfinite(observation.stamp):
+            raise ValueError(f"expected a finite stamp, got {observation.stamp}")
         wheels = None if observation.wheels is None else check_wheels(observation.wheels)
         if wheels is not None:
             self._measured = wheels
@@ -355,9 +436,40 @@ class KheperaAvoidance:
             left, right = self._term_wheels()
             d, vmax = self.cfg.circling_decay, self.cfg.max_wheel_speed
             self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
+        if self.cfg.reach > 0.0:
+            self._update_reach(observation.stamp)
         if self.cfg.turn_input:
             x = np.append(x, self._turn)
         return x
+
+    def _update_reach(self, stamp: float | None) -> None:
+        """Dead-reckon the pose over the time since the last reading (the term wheels, held
+        over it) and set the reach factor from the pose reach_window seconds before."""
+        dt = self.cfg.reading_period
+        if stamp is not None and self._stamp is not None:
+            dt = min(max(stamp - self._stamp, 0.0), _LONGEST_GAP)  # a stamp going back: 0
+        self._stamp = stamp if stamp is not None else self._stamp
+        if self._trail:
+            left, right = self._term_wheels()
+            self._odometry.move(left * dt, right * dt)
+            self._elapsed += dt
+        pose = self._odometry.pose
+        trail, window = self._trail, self.cfg.reach_window
+        trail.append((self._elapsed, pose.x, pose.y))
+        while len(trail) > 1 and trail[1][0] <= self._elapsed - window:
+            trail.popleft()  # keep the newest pose at least a window old
+        t0, x0, y0 = trail[0]
+        span = self._elapsed - t0
+        if span <= 0.0:
+            self._reach_factor = 1.0
+            return
+        if self.cfg.reach_measure == "spread":
+            xy = np.asarray(trail)[:, 1:]
+            got = float(np.sqrt(np.max(np.sum((xy - xy.mean(axis=0)) ** 2, axis=1))))
+        else:
+            got = math.hypot(pose.x - x0, pose.y - y0)
+        reach = self.cfg.reach * min(1.0, span / window)
+        self._reach_factor = min(1.0, got / reach)
 
     def failed(self, regions: NDArray[np.float64]) -> bool:
         """Never: obstacle avoidance has no trials."""
@@ -372,11 +484,13 @@ class KheperaAvoidance:
 
 
 class KheperaObservation(NamedTuple):
-    """One reading: the normalised ring readings in the driver's order and the wheel speeds
-    [left, right] (m/s) the robot last reported (None before any report)."""
+    """One reading: the normalised ring readings in the driver's order, the wheel speeds
+    [left, right] (m/s) the robot last reported (None before any report) and its stamp."""
 
     proximity: ArrayLike
     wheels: ArrayLike | None = None
+    #: When the reading was taken (s, any origin; None: ``reading_period`` after the last).
+    stamp: float | None = None
 
 
 # --- cart-pole ---------------------------------------------------------------------------------

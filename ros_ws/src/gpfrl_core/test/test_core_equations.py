@@ -10,6 +10,7 @@ import pytest
 from gpfrl_core import actor, critic, exploration, fuzzy, selection
 
 INF = math.inf
+NO_MIRROR = np.zeros(0, dtype=np.int64)  # no weights tied
 
 
 # --- eq. 5.1 ------------------------------------------------------------------------------------
@@ -159,19 +160,31 @@ def test_actor_update_by_hand_and_clamped() -> None:
     w = np.zeros((2, 1))
     g = np.full((2, 1), 2.0)
     e = np.array([[1.0], [0.5]])
-    actor.actor_update(w, 1.0, np.array([-1.0]), e, g, -5.0, 5.0)
+    actor.actor_update(w, 1.0, np.array([-1.0]), e, g, -5.0, 5.0, NO_MIRROR)
     np.testing.assert_allclose(w[:, 0], [-2.0, -1.0])  # w += alpha rbar M g
-    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0)
+    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0, NO_MIRROR)
     np.testing.assert_allclose(w[:, 0], [-5.0, -5.0])  # appendix D's clamp
-    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0)
+    actor.actor_update(w, 7.0, np.array([-1.0]), e, g, -5.0, 5.0, NO_MIRROR)
     np.testing.assert_allclose(w[:, 0], [-5.0, -5.0])  # saturated weights stay at the clamp
 
 
 def test_actor_update_leaves_nan_as_the_c_code_does() -> None:
     w = np.zeros((1, 1))
     g = np.array([[INF]])
-    actor.actor_update(w, 1.0, np.array([0.0]), np.ones((1, 1)), g, -10.0, 10.0)
+    actor.actor_update(w, 1.0, np.array([0.0]), np.ones((1, 1)), g, -10.0, 10.0, NO_MIRROR)
     assert math.isnan(w[0, 0])  # 0 * inf: NaN, not hidden by the clamp
+
+
+def test_tied_weights_take_their_partners_step_too() -> None:
+    w = np.zeros((2, 2))
+    e = np.array([[1.0, 0.0], [0.0, 0.0]])  # rule 0, agent 0 alone was eligible
+    mirror = np.array([3, -1, -1, 0], dtype=np.int64)  # (0, 0) and (1, 1) tied
+    actor.actor_update(w, 1.0, np.array([2.0, 2.0]), e, np.ones((2, 2)), -5.0, 5.0, mirror)
+    np.testing.assert_allclose(w, [[2.0, 0.0], [0.0, 2.0]])
+    v = np.zeros((2, 2))
+    critic.critic_update(v, 0.5, critic.TD, np.array([1.0, 0.0]), np.array([1.0, 0.0]), -10,
+                         10, mirror)  # fmt: skip
+    np.testing.assert_allclose(v, [[0.5, 0.0], [0.0, 0.5]])
 
 
 # --- eq. 5.10, 5.11, 5.19 ----------------------------------------------------------------------
@@ -192,12 +205,15 @@ def test_internal_reinforcement_eq_5_10_and_appendix_c() -> None:
 
 def test_critic_update_eq_5_19_printed_and_td_directions() -> None:
     v = np.zeros((2, 1))
-    critic.critic_update(v, 0.1, critic.PRINTED, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10)
+    critic.critic_update(v, 0.1, critic.PRINTED, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10,
+                         NO_MIRROR)
     np.testing.assert_allclose(v[:, 0], [0.1, 0.05])  # v -= beta rbar M: climbs on a failure
     v[:] = 0.0
-    critic.critic_update(v, 0.1, critic.TD, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10)
+    critic.critic_update(v, 0.1, critic.TD, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10,
+                         NO_MIRROR)
     np.testing.assert_allclose(v[:, 0], [-0.1, -0.05])
-    critic.critic_update(v, 100.0, critic.TD, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10)
+    critic.critic_update(v, 100.0, critic.TD, np.array([-1.0]), np.array([1.0, 0.5]), -10, 10,
+                         NO_MIRROR)
     np.testing.assert_allclose(v[:, 0], [-10.0, -10.0])  # appendix D's clamp
 
 

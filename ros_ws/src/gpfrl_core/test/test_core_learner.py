@@ -595,3 +595,63 @@ def test_exploration_credit_multiplies_the_step_by_the_noise_taken() -> None:
     learner.step([0.4], r=-1.0)
     np.testing.assert_allclose(learner.w[:, 0], -1.0 * np.array([1.0, E2]) * eta * 2.0)
     np.testing.assert_allclose(learner.state.e[:, 0], np.array([1.0, E2]) * eta)
+
+
+def test_a_mirrored_learner_learns_each_state_s_image_too() -> None:
+    """``mirror``: what is learned with an obstacle ahead-left is learned ahead-right too;
+    the held reflex (turn right where the front is near) stays, and its image learns apart."""
+    reflex = load_config(LEARNERS / "khepera_reflex.yaml").to_dict()
+    pair = [["front_left", "front_right"], ["turn_left", "turn_right"]]
+    cfg = {**reflex, "actor": {**reflex["actor"], "prior": []}, "mirror": pair}
+    plain = {**cfg, "mirror": []}
+    learners = [GPFRL(c) for c in (cfg, plain, {**reflex, "mirror": pair})]
+    rng = np.random.default_rng(3)
+    for learner in learners:
+        learner.reset(np.zeros(4))
+    for _ in range(200):  # obstacles on the left only; turning left there collides
+        x = np.array([rng.uniform(0.0, 0.05), 0.0, rng.uniform(0.0, 0.3), 0.0])
+        r = [0.1, 0.0, -1.0 if x[2] > 0.15 else 0.1, 0.1]
+        for learner in learners:
+            learner.step(x, r)
+    mirrored, untied, held = learners
+    left = np.array([0.0, 0.0, 0.25, 0.0])
+    right = left[[0, 1, 3, 2]]  # front_left and front_right swapped
+    u_left, u_right = mirrored.exploit(left), mirrored.exploit(right)
+    np.testing.assert_allclose(u_right, u_left[::-1])  # [left, right] wheels swap
+    assert u_left[1] < u_left[0]  # it turns away from the left, to the right
+    p_left, p_right = untied.exploit(left), untied.exploit(right)
+    assert not np.allclose(p_right, p_left[::-1])  # untied, the right side learned nothing
+    # with the reflex: held where declared, and the other weights still tied
+    front_near = GPFRL(reflex).w[:, 3] == 1.0  # the held turn-right weights
+    np.testing.assert_array_equal(held.w[front_near, 3], 1.0)
+    assert 0 < np.count_nonzero(held.w[~front_near, 3]) == np.count_nonzero(
+        mirrored.w[~front_near, 3])
+    for bad, message in (([["front_left", "turn_left"]], "not two inputs nor two agents"),
+                         ([["front_left", "front_left"]], "two different names"),
+                         ([["front_left", "back"], ["back", "front"]], "'back' is paired twice")):
+        with pytest.raises(ConfigError, match=f"mirror.*{message}"):
+            LearnerConfig.from_dict({**cfg, "mirror": bad})
+    uneven = copy.deepcopy(cfg)
+    uneven["inputs"][3]["mfs"] = uneven["inputs"][3]["mfs"][:1]
+    with pytest.raises(ConfigError, match="as many membership functions"):
+        LearnerConfig.from_dict(uneven)
+
+
+def test_the_exploration_scale_widens_or_narrows_each_agent_s_noise() -> None:
+    cfg = load_config(LEARNERS / "khepera_reflex.yaml").to_dict()
+    cfg["exploration"] = {"width": "constant", "sigma0": 0.2}
+    learner = GPFRL(cfg)
+    learner.reset(np.zeros(4))
+    np.testing.assert_allclose(learner.state.sigma, 0.2)  # 1: as configured
+    learner.exploration_scale = 0.0
+    quiet = learner.exploit(np.zeros(4))
+    np.testing.assert_array_equal(learner.state.sigma, 0.0)
+    np.testing.assert_array_equal(quiet, GPFRL({**cfg, "exploration": {"width": "none"}})
+                                  .exploit(np.zeros(4)))  # no noise at all  # fmt: skip
+    learner.exploration_scale = [0.0, 0.0, 2.0, 2.0]
+    learner.step(np.zeros(4), [0.0] * 4)
+    np.testing.assert_allclose(learner.state.sigma, [0.0, 0.0, 0.4, 0.4])
+    for bad in (-1.0, float("nan"), [1.0, 1.0]):
+        learner.exploration_scale = bad
+        with pytest.raises(ValueError, match="exploration_scale"):
+            learner.exploit(np.zeros(4))

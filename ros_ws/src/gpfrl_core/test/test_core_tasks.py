@@ -276,6 +276,74 @@ def test_the_circling_cost_fades_as_a_side_nears_with_circling_clear() -> None:
         dataclasses.replace(cfg, circling_clear=1.5).check("settings", 4)
 
 
+def test_the_reach_factor_pays_progress_for_getting_away_not_for_a_small_loop() -> None:
+    cfg = KheperaTaskConfig(progress=1.0, reach=0.3, reach_window=10.0, max_wheel_speed=0.1,
+                            output_scale=1.0)  # fmt: skip
+    straight, loop = KheperaAvoidance(cfg), KheperaAvoidance(cfg)
+    ring = np.zeros(9)
+    for k in range(400):  # 20 s at 20 Hz: straight at 0.05 m/s; a loop of 0.1 m radius
+        t = 0.05 * k
+        x_s = straight.observe(KheperaObservation(ring, np.array([0.05, 0.05]), 100.0 + t))
+        # a 0.1 m radius at 0.05 m/s: (right - left) / wheel base = 0.05 / 0.1
+        x_l = loop.observe(KheperaObservation(ring, np.array([0.0279, 0.0721]), 100.0 + t))
+    # straight: 0.5 m in 10 s, beyond reach: progress 0.05 / 0.1 in full
+    assert straight.reach_factor == 1.0
+    np.testing.assert_allclose(straight.reward(x_s), 0.5)
+    # the loop (period 12.6 s): 10 s back it was a chord of 0.12 m away, 0.4 of reach
+    assert loop.reach_factor == pytest.approx(0.2 * math.sin(2.5) / 0.3, rel=0.01)
+    np.testing.assert_allclose(loop.reward(x_l), 0.5 * loop.reach_factor)
+    # the stamps set the time: the same travel read at 10 Hz reaches twice as far per reading
+    slow = KheperaAvoidance(cfg)
+    for k in range(3):
+        slow.observe(KheperaObservation(ring, np.array([0.05, 0.05]), 0.1 * k))
+    assert slow.reach_pose.x == pytest.approx(0.01)  # 2 intervals of 0.1 s
+    # a stamp going back moves nothing; a gap is integrated over at most half a second
+    slow.observe(KheperaObservation(ring, np.array([0.05, 0.05]), 0.0))
+    slow.observe(KheperaObservation(ring, np.array([0.05, 0.05]), 60.0))
+    assert slow.reach_pose.x == pytest.approx(0.01 + 0.025)
+    with pytest.raises(ValueError, match="finite stamp"):
+        slow.observe(KheperaObservation(ring, np.array([0.05, 0.05]), float("nan")))
+    off = KheperaAvoidance(dataclasses.replace(cfg, reach=0.0))
+    assert off.reach_factor == 1.0
+    for bad in ({"reach": -0.1}, {"reach_window": 0.0}, {"reading_period": float("inf")}):
+        with pytest.raises(Exception, match=next(iter(bad))):
+            dataclasses.replace(cfg, **bad).check("settings", 4)
+
+
+def test_exploration_opens_while_the_robot_stays_put_with_reach_explore() -> None:
+    cfg = KheperaTaskConfig(progress=1.0, reach=0.3, reach_progress=False, reach_explore=0.5,
+                            max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip
+    moving, stuck = KheperaAvoidance(cfg), KheperaAvoidance(cfg)
+    ring = np.zeros(9)
+    for k in range(300):
+        x = moving.observe(KheperaObservation(ring, np.array([0.05, 0.05]), 0.05 * k))
+        stuck.observe(KheperaObservation(ring, np.array([0.0, 0.0]), 0.05 * k))
+    assert moving.exploration_scale == 0.0 and stuck.exploration_scale == 1.0
+    np.testing.assert_allclose(moving.reward(x), 0.5)  # reach_progress off: progress unscaled
+    # through the runner, the learner's widths follow the task's scale
+    tf = load_task_file(TASKS / "khepera_avoidance.yaml")
+    learner = GPFRL(tf.learner.replace(exploration={"width": "constant", "sigma0": 0.3}))
+    runner = Runner(stuck, learner)
+    runner.step(KheperaObservation(ring, np.array([0.0, 0.0]), 15.0))
+    np.testing.assert_allclose(learner.state.sigma, 0.3)
+    runner = Runner(moving, learner)
+    runner.step(KheperaObservation(ring, np.array([0.05, 0.05]), 15.0))
+    np.testing.assert_array_equal(learner.state.sigma, 0.0)
+    assert KheperaAvoidance(KheperaTaskConfig()).exploration_scale == 1.0  # off: as configured
+    turns = KheperaAvoidance(dataclasses.replace(cfg, reach_explore_agents=(2, 3)))
+    for k in range(300):
+        turns.observe(KheperaObservation(ring, np.array([0.0, 0.0]), 0.05 * k))
+    np.testing.assert_array_equal(turns.exploration_scale, [0.0, 0.0, 1.0, 1.0])
+    runner = Runner(turns, learner)
+    runner.step(KheperaObservation(ring, np.array([0.0, 0.0]), 15.0))
+    np.testing.assert_allclose(learner.state.sigma, [0.0, 0.0, 0.3, 0.3])
+    for bad, message in (({"reach_explore": 1.5}, "reach_explore: must be in"),
+                         ({"reach": 0.0}, "reach_explore: needs reach"),
+                         ({"reach_explore_agents": (4,)}, "reach_explore_agents: agent")):
+        with pytest.raises(Exception, match=message):
+            dataclasses.replace(cfg, **bad).check("settings", 4)
+
+
 def test_the_turn_input_is_the_averaged_turn_after_the_regions() -> None:
     cfg = KheperaTaskConfig(circling=1.0, circling_decay=0.5, turn_input=True,
                             max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip

@@ -12,7 +12,7 @@ import yaml
 
 from gpfrl_sim.khepera import worldgen
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS, KheperaSim
-from gpfrl_sim.khepera.world import WorldError, load_world
+from gpfrl_sim.khepera.world import WorldError, load_world, world_from_dict
 
 SEEDS = [*range(0, 12), *range(1000, 1008)]  # tuning and evaluation seeds alike
 NEED = COLLISION_RADIUS + worldgen.START_MARGIN
@@ -96,6 +96,31 @@ def test_random_starts_keep_their_clearance_and_reach_the_start() -> None:
         assert len({(round(x, 3), round(y, 3)) for x, y, _ in poses}) > 40  # spread out
         again = np.random.default_rng(5)
         assert worldgen.random_start(world, again, space=space) == poses[0]  # reproducible
+
+
+def test_random_starts_are_in_the_room_at_large_not_in_a_pocket_behind_a_narrow_gap() -> None:
+    # a pen 1.2 m x 0.8 m (bounds +-0.6, +-0.4); a wall at x = 0.3 closes off a pocket on the
+    # right but for a 0.15 m gap: the body (0.135 m) fits through it, with 2 cm a side not
+    wall = 0.4 - 0.075  # each part's length from a pen wall to the gap
+    boxes = [{"center": [0.3, y], "size": [0.02, wall], "yaw": 0.0}
+             for y in (0.4 - wall / 2, -0.4 + wall / 2)]  # fmt: skip
+    world = world_from_dict({"name": "pocket", "bounds": [-0.6, -0.4, 0.6, 0.4], "boxes": boxes,
+                             "start": {"x": -0.3, "y": 0.0, "yaw": 0.0}})  # fmt: skip
+    space = worldgen.free_space(world)
+    assert space.region[:, space.xs > 0.35].any()  # the pocket is in the body's free space
+    room = worldgen.room_at_large(space, COLLISION_RADIUS + worldgen.PASSAGE_MARGIN)
+    assert room[:, space.xs < 0.25].any() and not room[:, space.xs > 0.31].any()
+    before = [worldgen.random_start(world, worldgen.start_generator(k), space=space,
+                                    passage=0.0) for k in range(60)]  # fmt: skip
+    now = [worldgen.random_start(world, worldgen.start_generator(k), space=space)
+           for k in range(60)]  # fmt: skip
+    assert any(x > 0.3 for x, _, _ in before)  # before: some starts in the pocket
+    assert all(x < 0.3 for x, _, _ in now)
+    # a start that was never in the pocket is drawn as before (the same run as before)
+    kept = [b == n for b, n in zip(before, now, strict=True) if b[0] < 0.3]
+    assert kept and all(kept)
+    with pytest.raises(WorldError, match="room at large"):  # nowhere wide enough
+        worldgen.random_start(world, np.random.default_rng(0), space=space, passage=0.5)
 
 
 def test_random_starts_in_a_shipped_world() -> None:

@@ -42,6 +42,12 @@ from gpfrl_sim.khepera.world import World, WorldError, load_world, world_from_di
 CHARACTERS = ("open", "cluttered", "narrow", "dead_ends", "concave")
 #: Clearance of a start pose beyond the body's radius (m).
 START_MARGIN = 0.05
+#: Clearance beyond the body's radius on each side (m) that a passage must leave for
+#: :func:`random_start` to count it as a way out: a start is drawn only where the positions of
+#: that clearance connect to the room at large (the largest such region), not in a pocket the
+#: robot can leave only by squeezing through a gap narrower than its body and 4 cm (where its
+#: side sensors read several times the avoidance task's collision level).
+PASSAGE_MARGIN = 0.02
 #: Grid of :func:`free_space` (m per cell).
 CELL = 0.01
 #: A world is accepted when its start's free space covers at least this much (m^2) and this
@@ -388,7 +394,12 @@ def free_space(world: World, radius: float = COLLISION_RADIUS) -> FreeSpace:
         region[si, sj] = True
     elif free.any():  # (the start is not free: grow from the roomiest place instead)
         region[np.unravel_index(int(np.argmax(np.where(free, room, -np.inf))), free.shape)] = True
-    while True:  # flood fill: grow into free neighbours until nothing changes
+    return FreeSpace(xs, ys, room, _flood(region, free), (x1 - x0) * (y1 - y0))
+
+
+def _flood(region: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``region`` grown into ``free`` neighbouring cells (4-connected) until nothing changes."""
+    while True:
         grown = region.copy()
         grown[1:, :] |= region[:-1, :]
         grown[:-1, :] |= region[1:, :]
@@ -396,29 +407,49 @@ def free_space(world: World, radius: float = COLLISION_RADIUS) -> FreeSpace:
         grown[:, :-1] |= region[:, 1:]
         grown &= free
         if np.array_equal(grown, region):
-            break
+            return region
         region = grown
-    return FreeSpace(xs, ys, room, region, (x1 - x0) * (y1 - y0))
+
+
+def room_at_large(space: FreeSpace, clearance: float) -> NDArray[np.bool_]:
+    """The largest connected region of ``space`` where the clearance is at least
+    ``clearance`` (cells of :class:`FreeSpace`'s grid)."""
+    left = space.region & (space.clearance >= clearance)
+    best = np.zeros(left.shape, dtype=bool)
+    while left.sum() > best.sum():  # a region larger than the best may still be left
+        seed = np.zeros(left.shape, dtype=bool)
+        seed[np.unravel_index(int(np.argmax(left)), left.shape)] = True
+        part = _flood(seed, left)
+        if part.sum() > best.sum():
+            best = part
+        left &= ~part
+    return best
 
 
 def random_start(world: World, rng: np.random.Generator, margin: float = START_MARGIN,
-                 radius: float = COLLISION_RADIUS,
-                 space: FreeSpace | None = None) -> tuple[float, float, float]:  # fmt: skip
+                 radius: float = COLLISION_RADIUS, space: FreeSpace | None = None,
+                 passage: float = PASSAGE_MARGIN) -> tuple[float, float, float]:  # fmt: skip
     """A pose (x, y m, yaw rad) drawn uniformly from the start's free space where the
-    clearance is at least ``radius + margin``, the yaw uniform in [-pi, pi). Raises
+    clearance is at least ``radius + margin`` and that joins the room at large through
+    passages of clearance ``radius + passage`` (:func:`room_at_large`; ``passage`` 0: any
+    the body fits through), the yaw uniform in [-pi, pi). A draw in a pocket is drawn again
+    from the same generator, so the draws that were never in one stay as they were. Raises
     WorldError when there is no such place."""
     space = space or free_space(world, radius)
     need = radius + margin
     cells = np.argwhere(space.region & (space.clearance >= need))
-    if cells.size == 0:
-        raise WorldError(f"world {world.name!r}: no place with clearance {need:.3f} m")
-    for _ in range(100):
+    room = room_at_large(space, radius + passage) if passage > 0.0 else space.region
+    if cells.size == 0 or not room[cells[:, 0], cells[:, 1]].any():
+        raise WorldError(f"world {world.name!r}: no place with clearance {need:.3f} m"
+                         + (f" in its room at large ({passage:.3f} m passages)"
+                            if passage > 0.0 and cells.size else ""))  # fmt: skip
+    for _ in range(1000):
         i, j = cells[int(rng.integers(len(cells)))]
         x = float(space.xs[j] + rng.uniform(-CELL / 2, CELL / 2))
         y = float(space.ys[i] + rng.uniform(-CELL / 2, CELL / 2))
-        if world.clearance(x, y) >= need:
+        if world.clearance(x, y) >= need and room[i, j]:
             return x, y, float(rng.uniform(-math.pi, math.pi))
-    i, j = cells[0]  # (only when every jitter missed: the cell centres are clear)
+    i, j = cells[room[cells[:, 0], cells[:, 1]]][0]  # (every jitter missed: centres are clear)
     return float(space.xs[j]), float(space.ys[i]), float(rng.uniform(-math.pi, math.pi))
 
 
@@ -493,6 +524,6 @@ def start_generator(seed: int) -> np.random.Generator:
     return np.random.default_rng([START_STREAM, seed])
 
 
-__all__ = ["CHARACTERS", "START_MARGIN", "START_STREAM", "FreeSpace", "feasible", "free_space",
-           "from_spec", "generate", "random_start", "start_generator", "world_dict",
-           "world_name"]  # fmt: skip
+__all__ = ["CHARACTERS", "PASSAGE_MARGIN", "START_MARGIN", "START_STREAM", "FreeSpace",
+           "feasible", "free_space", "from_spec", "generate", "random_start", "room_at_large",
+           "start_generator", "world_dict", "world_name"]  # fmt: skip
