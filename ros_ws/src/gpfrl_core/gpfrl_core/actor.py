@@ -122,19 +122,10 @@ def gradient_factors(
 
 
 @kernel
-def add_steps(w: NDArray[np.float64], step: NDArray[np.float64], lo: float, hi: float,
-              mirror: NDArray[np.int64]) -> None:  # fmt: skip
-    """``w_jk += step[j * K + k]`` (plus its tied partner's step, ``mirror``: flat indices,
-    -1 untied, an empty array ties none), then clamped to ``[lo, hi]``: the actor's and the
-    critic's updates apply their steps through it."""
-    J, K = w.shape
-    tied = mirror.shape[0] > 0
-    for j in range(J):
-        for k in range(K):
-            d = step[j * K + k]
-            if tied and mirror[j * K + k] >= 0:
-                d += step[mirror[j * K + k]]
-            w[j, k] = clamp(w[j, k] + d, lo, hi)
+def actor_step(alpha: float, rbar: NDArray[np.float64], e: NDArray[np.float64],
+               g: NDArray[np.float64], j: int, k: int) -> float:  # fmt: skip
+    """Appendix D's actor step of weight (j, k): ``alpha * rbar_k * e_jk * g_jk``."""
+    return alpha * rbar[k] * e[j, k] * g[j, k]
 
 
 @kernel
@@ -146,13 +137,20 @@ def actor_update(w: NDArray[np.float64], alpha: float, rbar: NDArray[np.float64]
 
     ``e_jk`` is the eligibility of rule j and agent k: the firing strength M_j as printed,
     times the exploration agent k took where configured, or a decaying trace of those.
-    ``mirror`` ties weights (:func:`add_steps`): a tied weight also takes its partner's step,
-    so that what is learned in a state is learned in its mirror image too (the learner's
-    ``mirror``).
+    ``mirror`` ties weights (flat indices ``j * K + k``; -1: untied, and an empty array ties
+    none): a tied weight also takes its partner's step, so that what is learned in a state is
+    learned in its mirror image too (the learner's ``mirror``).
     """
     J, K = w.shape
-    step = np.empty(J * K)
+    if mirror.shape[0] == 0:  # (the loop without ties kept apart: it compiles tighter)
+        for j in range(J):
+            for k in range(K):
+                w[j, k] = clamp(w[j, k] + actor_step(alpha, rbar, e, g, j, k), lo, hi)
+        return
     for j in range(J):
         for k in range(K):
-            step[j * K + k] = alpha * rbar[k] * e[j, k] * g[j, k]
-    add_steps(w, step, lo, hi, mirror)
+            d = actor_step(alpha, rbar, e, g, j, k)
+            m = mirror[j * K + k]
+            if m >= 0:
+                d += actor_step(alpha, rbar, e, g, m // K, m % K)
+            w[j, k] = clamp(w[j, k] + d, lo, hi)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gpfrl_core.actor import add_steps
+from gpfrl_core.actor import clamp
 from gpfrl_core.jit import kernel
 
 #: Forms of the internal reinforcement.
@@ -59,10 +59,17 @@ def critic_update(
 ) -> None:
     """Eq. 5.19 with ``sign`` = -1: ``v_jk -= beta' * rbar_k * M_j``; with ``sign`` = +1 the
     temporal-difference direction. ``v`` is clamped to ``[lo, hi]`` (appendix D: +-10).
-    ``mirror`` ties weights (:func:`gpfrl_core.actor.add_steps`)."""
+    ``mirror`` ties weights as :func:`gpfrl_core.actor.actor_update`'s does."""
     J, K = v.shape
-    step = np.empty(J * K)
+    if mirror.shape[0] == 0:  # (the loop without ties kept apart: it compiles tighter)
+        for j in range(J):
+            for k in range(K):
+                v[j, k] = clamp(v[j, k] + sign * beta * rbar[k] * credit[j], lo, hi)
+        return
     for j in range(J):
         for k in range(K):
-            step[j * K + k] = sign * beta * rbar[k] * credit[j]
-    add_steps(v, step, lo, hi, mirror)
+            d = sign * beta * rbar[k] * credit[j]
+            m = mirror[j * K + k]
+            if m >= 0:
+                d += sign * beta * rbar[m % K] * credit[m // K]
+            v[j, k] = clamp(v[j, k] + d, lo, hi)

@@ -415,10 +415,8 @@ class GPFRL:
         self.state: State = make_state(self.config)
         self.rng: np.random.Generator = np.random.Generator(np.random.PCG64(self.config.seed))
         self._r = np.zeros(self.n_agents)
-        #: Factor on the exploration widths at the next action, one for every agent or one
-        #: per agent (1: as configured); a task may set it each step (the runner copies the
-        #: task's ``exploration_scale``).
-        self.exploration_scale: float | ArrayLike = 1.0
+        self._ones = np.ones(self.n_agents)
+        self._scale = self._ones
 
     # --- sizes -------------------------------------------------------------------------------
     @property
@@ -449,14 +447,14 @@ class GPFRL:
 
     def act(self) -> NDArray[np.float64]:
         """Choose an action in the current state; returns a copy of the action values ``u``."""
-        act_kernel(self.params, self.state, self.rng, self._scales())
+        act_kernel(self.params, self.state, self.rng, self._scale)
         return self.state.u.copy()
 
     def step(self, x: ArrayLike, r: ArrayLike, terminal: bool = False) -> NDArray[np.float64]:
         """:meth:`observe` then :meth:`act`: one pass of Table 5.1's inner loop."""
         step_kernel(
             self.params, self.state, self._inputs(x), self._reward(r), bool(terminal), self.rng,
-            self._scales(),
+            self._scale,
         )
         return self.state.u.copy()
 
@@ -566,17 +564,27 @@ class GPFRL:
         learner.rng.bit_generator.state = json.loads(_read_text(zf, "rng.npy", path))
         return learner
 
-    def _scales(self) -> NDArray[np.float64]:
-        """``exploration_scale`` as one factor per agent (ValueError for a bad one)."""
+    @property
+    def exploration_scale(self) -> NDArray[np.float64]:
+        """Factor on each agent's exploration width at the next actions (1: as configured); a
+        task may set it each step (the runner copies the task's ``exploration_scale``). Set
+        one number for every agent or one per agent (ValueError unless finite and >= 0)."""
+        return self._scale.copy()
+
+    @exploration_scale.setter
+    def exploration_scale(self, value: float | ArrayLike) -> None:
+        if isinstance(value, float | int) and value == 1.0:
+            self._scale = self._ones  # (the usual case: no array to build or check)
+            return
         try:
-            scale = np.broadcast_to(np.asarray(self.exploration_scale, dtype=np.float64),
-                                    (self.n_agents,))  # fmt: skip
+            scale = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64),
+                                             (self.n_agents,)))  # fmt: skip
         except (TypeError, ValueError) as exc:
             raise ValueError(f"exploration_scale: one number or one per agent "
-                             f"({self.n_agents}), got {self.exploration_scale!r}") from exc
+                             f"({self.n_agents}), got {value!r}") from exc
         if not np.all(np.isfinite(scale) & (scale >= 0.0)):
             raise ValueError(f"exploration_scale must be finite and >= 0, got {scale.tolist()}")
-        return np.ascontiguousarray(scale)
+        self._scale = scale
 
     # --- input checks ------------------------------------------------------------------------
     def _inputs(self, x: ArrayLike) -> NDArray[np.float64]:

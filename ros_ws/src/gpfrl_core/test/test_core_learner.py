@@ -651,7 +651,7 @@ def test_the_exploration_scale_widens_or_narrows_each_agent_s_noise() -> None:
     learner.exploration_scale = [0.0, 0.0, 2.0, 2.0]
     learner.step(np.zeros(4), [0.0] * 4)
     np.testing.assert_allclose(learner.state.sigma, [0.0, 0.0, 0.4, 0.4])
-    for bad in (-1.0, float("nan"), [1.0, 1.0]):
-        learner.exploration_scale = bad
+    for bad in (-1.0, float("nan"), [1.0, 1.0], "wide"):
         with pytest.raises(ValueError, match="exploration_scale"):
-            learner.exploit(np.zeros(4))
+            learner.exploration_scale = bad
+    np.testing.assert_array_equal(learner.exploration_scale, [0.0, 0.0, 2.0, 2.0])  # kept
