@@ -56,6 +56,22 @@ def test_the_rule_trace_names_each_rule_by_its_functions() -> None:
     assert labels[-1] == "front2 back1 front_left1 front_right1"
 
 
+def test_the_pocket_analysis_finds_the_starts_the_sampler_moves(tmp_path) -> None:
+    import json
+
+    from benchmarks import khepera_pockets as pockets
+
+    assert pockets.main(["--seed", "4", "--seeds", "2", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "results.json").read_text())["starts"]
+    by_seed = {r["seed"]: r for r in rows}
+    # cluttered tuning seed 5 starts in a pocket the sampler now moves; seed 4 does not
+    assert by_seed[5]["moved"] and not by_seed[4]["moved"]
+    assert by_seed[5]["share"][0] < 0.1 < by_seed[4]["share"][0]
+    for r in rows:  # a wider passage never reaches more
+        assert r["share"] == sorted(r["share"], reverse=True)
+    assert (tmp_path / "pockets.png").stat().st_size > 0
+
+
 def test_every_named_variant_is_a_valid_and_distinct_task() -> None:
     import numpy as np
 

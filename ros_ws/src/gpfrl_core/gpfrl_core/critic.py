@@ -47,6 +47,14 @@ def internal_reinforcement(r: NDArray[np.float64], p: NDArray[np.float64],
 
 
 @kernel
+def critic_step(beta: float, sign: float, rbar: NDArray[np.float64],
+                credit: NDArray[np.float64], j: int, k: int) -> float:  # fmt: skip
+    """Eq. 5.19's step of weight (j, k) in the direction ``sign``: ``sign * beta * rbar_k *
+    M_j`` (``credit``: the rules' credit, M or its trace)."""
+    return sign * beta * rbar[k] * credit[j]
+
+
+@kernel
 def critic_update(
     v: NDArray[np.float64],
     beta: float,
@@ -64,12 +72,12 @@ def critic_update(
     if mirror.shape[0] == 0:  # (the loop without ties kept apart: it compiles tighter)
         for j in range(J):
             for k in range(K):
-                v[j, k] = clamp(v[j, k] + sign * beta * rbar[k] * credit[j], lo, hi)
+                v[j, k] = clamp(v[j, k] + critic_step(beta, sign, rbar, credit, j, k), lo, hi)
         return
     for j in range(J):
         for k in range(K):
-            d = sign * beta * rbar[k] * credit[j]
+            d = critic_step(beta, sign, rbar, credit, j, k)
             m = mirror[j * K + k]
             if m >= 0:
-                d += sign * beta * rbar[m % K] * credit[m // K]
+                d += critic_step(beta, sign, rbar, credit, m // K, m % K)
             v[j, k] = clamp(v[j, k] + d, lo, hi)

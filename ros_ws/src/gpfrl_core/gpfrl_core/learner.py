@@ -274,10 +274,12 @@ def initial_weights(cfg: LearnerConfig) -> tuple[NDArray[np.float64], NDArray[np
     return w, fixed
 
 
-def mirror_partners(cfg: LearnerConfig) -> NDArray[np.int64]:
+def mirror_partners(cfg: LearnerConfig,
+                    untied: NDArray[np.float64] | None = None) -> NDArray[np.int64]:  # fmt: skip
     """Each weight's image under the declared ``mirror`` (flat index ``j * K + k`` of the rule
     with the paired inputs' functions swapped and the agent swapped; -1 where a weight is its
-    own image), or an empty array without ``mirror``."""
+    own image, and for the weights nonzero in ``untied`` (J, K) and their images), or an empty
+    array without ``mirror``."""
     if not cfg.mirror:
         return np.zeros(0, dtype=np.int64)
     names = [inp.name for inp in cfg.inputs]
@@ -300,6 +302,11 @@ def mirror_partners(cfg: LearnerConfig) -> NDArray[np.int64]:
         for k in range(K):
             if (jm, swap_agent[k]) != (j, k):
                 partner[j * K + k] = jm * K + swap_agent[k]
+    if untied is not None:  # such a weight and its image learn apart (the image from itself)
+        for a in np.flatnonzero(untied.ravel()):
+            if partner[a] >= 0:
+                partner[partner[a]] = -1
+            partner[a] = -1
     return partner
 
 
@@ -307,11 +314,7 @@ def make_params(cfg: LearnerConfig) -> Params:
     """The kernels' form of a configuration."""
     w0, fixed = initial_weights(cfg)
     mirror_v = mirror_partners(cfg)
-    mirror_w = mirror_v.copy()
-    if mirror_w.size:  # a held weight and its image learn apart (the image from itself)
-        held = np.flatnonzero(fixed.ravel())
-        mirror_w[mirror_w[held][mirror_w[held] >= 0]] = -1
-        mirror_w[held] = -1
+    mirror_w = mirror_partners(cfg, untied=fixed)  # a held weight and its image untied
     mfs = [(i, mf) for i, inp in enumerate(cfg.inputs) for mf in inp.mfs]
     inf = float("inf")
     w_lo, w_hi = cfg.actor.clamp or (-inf, inf)

@@ -624,8 +624,10 @@ def test_a_mirrored_learner_learns_each_state_s_image_too() -> None:
     # with the reflex: held where declared, and the other weights still tied
     front_near = GPFRL(reflex).w[:, 3] == 1.0  # the held turn-right weights
     np.testing.assert_array_equal(held.w[front_near, 3], 1.0)
-    assert 0 < np.count_nonzero(held.w[~front_near, 3]) == np.count_nonzero(
-        mirrored.w[~front_near, 3])
+    tied = held.params.mirror_w
+    pairs = [(a, b) for a, b in enumerate(tied) if b > a]
+    assert pairs and all(held.w.flat[a] == held.w.flat[b] for a, b in pairs)
+    assert any(held.w.flat[a] != 0.0 for a, _ in pairs)  # they learned, and alike
     for bad, message in (([["front_left", "turn_left"]], "not two inputs nor two agents"),
                          ([["front_left", "front_left"]], "two different names"),
                          ([["front_left", "back"], ["back", "front"]], "'back' is paired twice")):

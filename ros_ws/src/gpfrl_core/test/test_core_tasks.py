@@ -304,7 +304,10 @@ def test_the_reach_factor_pays_progress_for_getting_away_not_for_a_small_loop() 
     with pytest.raises(ValueError, match="finite stamp"):
         slow.observe(KheperaObservation(ring, np.array([0.05, 0.05]), float("nan")))
     off = KheperaAvoidance(dataclasses.replace(cfg, reach=0.0))
+    for k in range(400):  # the same loop without reach: progress in full
+        x_off = off.observe(KheperaObservation(ring, np.array([0.0279, 0.0721]), 0.05 * k))
     assert off.reach_factor == 1.0
+    np.testing.assert_allclose(off.reward(x_off), 0.5)
     for bad in ({"reach": -0.1}, {"reach_window": 0.0}, {"reading_period": float("inf")}):
         with pytest.raises(Exception, match=next(iter(bad))):
             dataclasses.replace(cfg, **bad).check("settings", 4)
