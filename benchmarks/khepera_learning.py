@@ -21,13 +21,16 @@ path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
   regions as the weighted maximum of their sensors (``clustering: max``), then ahead, behind
   and 45 degrees to each side, then the declared turn-right prior held fixed, then the
   regions' peak hold (``hold: 0.9``, learner ``learners/khepera_reflex.yaml``);
-* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``max45_hold`` with the
-  circling term (``circling: 4``: a turn kept up for seconds costs the agent of that side).
+* ``circling``: ``max45_hold`` with the circling term (``circling: 4``: a turn kept up for
+  seconds costs the agent of that side);
+* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``circling`` with the
+  handedness switch (``loop_flip: 2`` in ``loop_window: 40`` s: after two full turns one way
+  the task mirrors left and right for the learner until the next such loop).
 
 Reported per run: collisions per minute, the step and time of the last collision (learned when
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
 per minute (a minute under 0.5 m is a stall: standing still, pushing a wall, spinning in place),
-and issue 14's goal and failure modes (below) per variant and world.
+the handedness switches, and issue 14's goal and failure modes (below) per variant and world.
 
 Run: ``python -m benchmarks.khepera_learning [--seeds 10] [--minutes 5] [--seed S]
 [--variants default stall]``.
@@ -89,7 +92,13 @@ STALL_METRES_PER_MINUTE = 0.5  # a minute with less travel than this is a stall
 _AHEAD_45 = {"regions_deg": (0.0, 180.0, 45.0, -45.0)}  # front, back, front-left, front-right
 _FIXED = {"actor": {"prior": [{"input": "front", "mf": 1, "agent": "turn_right", "weight": 1.0,
                                "fixed": True}]}}  # fmt: skip
-#: name -> (shipped task file, overrides of its settings, overrides of its learner sections)
+#: The default before the handedness switch joined it (task ``loop_flip``, issue 14): the base
+#: of the variants measured before, which keep the switch off unless they name it.
+_CIRCLING = "khepera_avoidance, no handedness switch"
+_BASES: dict[str, tuple[str, dict[str, Any]]] = {
+    _CIRCLING: ("khepera_avoidance", {"loop_flip": 0.0})}
+#: name -> (shipped task file or a base of _BASES, overrides of its settings, overrides of its
+#: learner sections)
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "printed": ("khepera_printed", {}, {}),
     "progress": ("khepera_progress", {}, {}),
@@ -100,7 +109,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "max": ("khepera_progress", {"clustering": "max"}, {}),
     "max45": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, {}),
     "max45_fixed": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, _FIXED),
-    "max45_hold": ("khepera_avoidance", {"circling": 0.0}, {}),
+    "max45_hold": (_CIRCLING, {"circling": 0.0}, {}),
+    "circling": (_CIRCLING, {}, {}),
     "default": ("khepera_avoidance", {}, {}),
 }  # fmt: skip
 _MAX45 = {"clustering": "max", **_AHEAD_45}
@@ -155,6 +165,7 @@ _SPREAD = {"reach": 0.4, "reach_window": 20.0, "reach_measure": "spread"}
 _ESCAPE = {"reach": 0.3, "reach_progress": False}
 _OU03 = {"exploration": {"width": "constant", "sigma0": 0.3, "correlation": 0.95}}
 _MIRROR = (("front_left", "front_right"), ("turn_left", "turn_right"))
+_FLIP = {"loop_flip": 1.5, "loop_window": 30.0}
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -194,131 +205,154 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "fixed2_hold_t20": ("khepera_progress", {**_MAX45, "hold": 0.9, "threshold": 0.2}, {
         **_FIXED2, "inputs": _two_mfs((0.02, 0.04), (0.25, 0.08))}),
     # built on `max45_hold` (the default before the circling term)
-    "default_fwd": ("khepera_avoidance", {"circling": 0.0, "progress_agents": (0,)}, {}),
-    "default_fwd_back": ("khepera_avoidance", {"circling": 0.0, "progress_agents": (0, 1)}, {}),
-    "default_noise03": ("khepera_avoidance", {"circling": 0.0}, {
+    "default_fwd": (_CIRCLING, {"circling": 0.0, "progress_agents": (0,)}, {}),
+    "default_fwd_back": (_CIRCLING, {"circling": 0.0, "progress_agents": (0, 1)}, {}),
+    "default_noise03": (_CIRCLING, {"circling": 0.0}, {
         "exploration": {"width": "constant", "sigma0": 0.3}}),
-    "default_turn_half": ("khepera_avoidance", {"circling": 0.0}, {
+    "default_turn_half": (_CIRCLING, {"circling": 0.0}, {
         "selection": {"behaviours": [[2.5, 2.5], [-1.0, -1.0], [-0.5, 0.5], [0.5, -0.5]]}}),
     # the circling term's weight and average (the default: 4, 0.99)
-    "default_circ05": ("khepera_avoidance", {"circling": 0.5}, {}),
-    "default_circ1": ("khepera_avoidance", {"circling": 1.0}, {}),
-    "default_circ2": ("khepera_avoidance", {"circling": 2.0}, {}),
-    "default_circ3": ("khepera_avoidance", {"circling": 3.0}, {}),
-    "default_circ6": ("khepera_avoidance", {"circling": 6.0}, {}),
-    "default_circ8": ("khepera_avoidance", {"circling": 8.0}, {}),
-    "default_circ2_d98": ("khepera_avoidance", {"circling": 2.0, "circling_decay": 0.98}, {}),
-    "default_circ2_d995": ("khepera_avoidance", {"circling": 2.0, "circling_decay": 0.995}, {}),
-    "default_d98": ("khepera_avoidance", {"circling_decay": 0.98}, {}),
-    "default_d995": ("khepera_avoidance", {"circling_decay": 0.995}, {}),
-    "default_no_back": ("khepera_avoidance", {"progress_agents": (0, 2, 3)}, {}),
-    "turn_input": ("khepera_avoidance", {"turn_input": True}, {"inputs": _TURN_INPUTS}),
-    "turn_input_c8": ("khepera_avoidance", {"turn_input": True, "circling": 8.0},
+    "default_circ05": (_CIRCLING, {"circling": 0.5}, {}),
+    "default_circ1": (_CIRCLING, {"circling": 1.0}, {}),
+    "default_circ2": (_CIRCLING, {"circling": 2.0}, {}),
+    "default_circ3": (_CIRCLING, {"circling": 3.0}, {}),
+    "default_circ6": (_CIRCLING, {"circling": 6.0}, {}),
+    "default_circ8": (_CIRCLING, {"circling": 8.0}, {}),
+    "default_circ2_d98": (_CIRCLING, {"circling": 2.0, "circling_decay": 0.98}, {}),
+    "default_circ2_d995": (_CIRCLING, {"circling": 2.0, "circling_decay": 0.995}, {}),
+    "default_d98": (_CIRCLING, {"circling_decay": 0.98}, {}),
+    "default_d995": (_CIRCLING, {"circling_decay": 0.995}, {}),
+    "default_no_back": (_CIRCLING, {"progress_agents": (0, 2, 3)}, {}),
+    "turn_input": (_CIRCLING, {"turn_input": True}, {"inputs": _TURN_INPUTS}),
+    "turn_input_c8": (_CIRCLING, {"turn_input": True, "circling": 8.0},
                       {"inputs": _TURN_INPUTS}),
-    "reflex3": ("khepera_avoidance", {}, {"actor": {"prior": [
+    "reflex3": (_CIRCLING, {}, {"actor": {"prior": [
         _REFLEX, _prior("front_left", 1, "turn_right", 1.0, fixed=True),
         _prior("front_right", 1, "turn_left", 1.0, fixed=True)]}}),
-    "reflex3_learned": ("khepera_avoidance", {}, {"actor": {"prior": [
+    "reflex3_learned": (_CIRCLING, {}, {"actor": {"prior": [
         _REFLEX, _prior("front_left", 1, "turn_right", 1.0),
         _prior("front_right", 1, "turn_left", 1.0)]}}),
-    "slow_ahead": ("khepera_avoidance", {}, {"actor": {"prior": [
+    "slow_ahead": (_CIRCLING, {}, {"actor": {"prior": [
         _REFLEX, _prior("front", 1, "forward", -1.0)]}}),
-    "slow_ahead_fixed": ("khepera_avoidance", {}, {"actor": {"prior": [
+    "slow_ahead_fixed": (_CIRCLING, {}, {"actor": {"prior": [
         _REFLEX, _prior("front", 1, "forward", -1.0, fixed=True)]}}),
-    "turn_input_prior": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
+    "turn_input_prior": (_CIRCLING, {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
             _REFLEX, _prior("turn", 0, "turn_right", -2.0),
             _prior("turn", 2, "turn_left", -2.0)]}}),
-    "turn_input_prior_fixed": ("khepera_avoidance", {"turn_input": True, "circling": 8.0}, {
+    "turn_input_prior_fixed": (_CIRCLING, {"turn_input": True, "circling": 8.0}, {
         "inputs": _TURN_INPUTS, "actor": {"prior": [
             _REFLEX, _prior("turn", 0, "turn_right", -2.0, fixed=True),
             _prior("turn", 2, "turn_left", -2.0, fixed=True)]}}),
     # exploration on the default, also while frozen (noise still applies to a frozen policy)
-    "default_noise02": ("khepera_avoidance", {}, {
+    "default_noise02": (_CIRCLING, {}, {
         "exploration": {"width": "constant", "sigma0": 0.2}}),
-    "default_noise03c": ("khepera_avoidance", {}, {
+    "default_noise03c": (_CIRCLING, {}, {
         "exploration": {"width": "constant", "sigma0": 0.3}}),
-    "default_explore03": ("khepera_avoidance", {}, {"exploration": _EXPLORE03}),
+    "default_explore03": (_CIRCLING, {}, {"exploration": _EXPLORE03}),
     # wider membership functions: rules a sparse world rarely fires learn from their neighbours
-    "default_wide": ("khepera_avoidance", {}, {
+    "default_wide": (_CIRCLING, {}, {
         "inputs": _two_mfs((0.02, 0.06), (0.2, 0.12), _REGION_NAMES)}),
     # the progress term fading as the front region's reading rises to the level named
-    "default_clear10": ("khepera_avoidance", {"progress_clear": 0.1}, {}),
-    "default_clear15": ("khepera_avoidance", {"progress_clear": 0.15}, {}),
-    "default_clear30": ("khepera_avoidance", {"progress_clear": 0.3}, {}),
+    "default_clear10": (_CIRCLING, {"progress_clear": 0.1}, {}),
+    "default_clear15": (_CIRCLING, {"progress_clear": 0.15}, {}),
+    "default_clear30": (_CIRCLING, {"progress_clear": 0.3}, {}),
     # a "very near" front (24 rules), the turn-right reflex held in near and very near / in
     # very near only
-    "front3": ("khepera_avoidance", {}, _FRONT3_REFLEX),
-    "front3_vn": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
+    "front3": (_CIRCLING, {}, _FRONT3_REFLEX),
+    "front3_vn": (_CIRCLING, {}, {"inputs": _FRONT3, "actor": {"prior": [
         _prior("front", 2, "turn_right", 1.0, fixed=True)]}}),
-    "front3_c8": ("khepera_avoidance", {"circling": 8.0}, _FRONT3_REFLEX),
+    "front3_c8": (_CIRCLING, {"circling": 8.0}, _FRONT3_REFLEX),
     # the circling cost charged only in steps that turn the way of the average
-    "default_gate": ("khepera_avoidance", {"circling_gate": True}, {}),
-    "front3_gate": ("khepera_avoidance", {"circling_gate": True}, _FRONT3_REFLEX),
+    "default_gate": (_CIRCLING, {"circling_gate": True}, {}),
+    "front3_gate": (_CIRCLING, {"circling_gate": True}, _FRONT3_REFLEX),
     # eligibility traces: a step's reinforcement also reaches the rules of the steps before it
     # (credit.rule_trace, the decay per step: 0.7 about 3 steps, 0.9 about 10, 0.5 s)
-    "default_trace07": ("khepera_avoidance", {}, {"credit": {"rule_trace": 0.7}}),
-    "default_trace09": ("khepera_avoidance", {}, {"credit": {"rule_trace": 0.9}}),
-    "front3_trace09": ("khepera_avoidance", {}, {**_FRONT3_REFLEX,
+    "default_trace07": (_CIRCLING, {}, {"credit": {"rule_trace": 0.7}}),
+    "default_trace09": (_CIRCLING, {}, {"credit": {"rule_trace": 0.9}}),
+    "front3_trace09": (_CIRCLING, {}, {**_FRONT3_REFLEX,
                                                  "credit": {"rule_trace": 0.9}}),
     # exploration noise correlated from step to step (exploration.correlation), width 0.3:
     # a deviation lasts about a second (0.95) or 2.5 s (0.98), also in a frozen policy
-    "default_ou95": ("khepera_avoidance", {}, {"exploration": {
+    "default_ou95": (_CIRCLING, {}, {"exploration": {
         "width": "constant", "sigma0": 0.3, "correlation": 0.95}}),
-    "default_ou98": ("khepera_avoidance", {}, {"exploration": {
+    "default_ou98": (_CIRCLING, {}, {"exploration": {
         "width": "constant", "sigma0": 0.3, "correlation": 0.98}}),
-    "front3_ou95": ("khepera_avoidance", {}, {**_FRONT3_REFLEX, "exploration": {
+    "front3_ou95": (_CIRCLING, {}, {**_FRONT3_REFLEX, "exploration": {
         "width": "constant", "sigma0": 0.3, "correlation": 0.95}}),
-    "default_ou95_s01": ("khepera_avoidance", {}, {"exploration": {
+    "default_ou95_s01": (_CIRCLING, {}, {"exploration": {
         "width": "constant", "sigma0": 0.1, "correlation": 0.95}}),
     # the reflex that drives the pocket loops, weaker or learnable where the front is near
-    "default_reflex05": ("khepera_avoidance", {}, {"actor": {"prior": [
+    "default_reflex05": (_CIRCLING, {}, {"actor": {"prior": [
         _prior("front", 1, "turn_right", 0.5, fixed=True)]}}),
-    "front3_mix": ("khepera_avoidance", {}, {"inputs": _FRONT3, "actor": {"prior": [
+    "front3_mix": (_CIRCLING, {}, {"inputs": _FRONT3, "actor": {"prior": [
         _prior("front", 1, "turn_right", 1.0), _prior("front", 2, "turn_right", 1.0,
                                                       fixed=True)]}}),
     # a narrower front region (half_widths_deg): the reflex turns at what is ahead, not at
     # what the robot passes at its side (the pocket loops)
-    "default_front60": ("khepera_avoidance", {"half_widths_deg": (60.0, 90.0, 90.0, 90.0)}, {}),
-    "default_front45": ("khepera_avoidance", {"half_widths_deg": (45.0, 90.0, 90.0, 90.0)}, {}),
+    "default_front60": (_CIRCLING, {"half_widths_deg": (60.0, 90.0, 90.0, 90.0)}, {}),
+    "default_front45": (_CIRCLING, {"half_widths_deg": (45.0, 90.0, 90.0, 90.0)}, {}),
     # who pays for a region's collision: every agent / also the forward agent for the regions
     # ahead (the loops drive on at full speed with front-left past the threshold)
-    "default_shared": ("khepera_avoidance", {"reward": "shared"}, {}),
-    "default_ahead": ("khepera_avoidance", {"reward": "ahead"}, {}),
-    "default_ahead02": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.2}, {}),
-    "default_ahead05": ("khepera_avoidance", {"reward": "ahead", "ahead_weight": 0.5}, {}),
+    "default_shared": (_CIRCLING, {"reward": "shared"}, {}),
+    "default_ahead": (_CIRCLING, {"reward": "ahead"}, {}),
+    "default_ahead02": (_CIRCLING, {"reward": "ahead", "ahead_weight": 0.2}, {}),
+    "default_ahead05": (_CIRCLING, {"reward": "ahead", "ahead_weight": 0.5}, {}),
     # the circling cost fading as a side nears an obstacle (circling_clear): the pocket loops
     # charge turn right in "front-left near", where turning right is the way away
-    "default_circ_clear15": ("khepera_avoidance", {"circling_clear": 0.15}, {}),
-    "default_circ_clear30": ("khepera_avoidance", {"circling_clear": 0.3}, {}),
+    "default_circ_clear15": (_CIRCLING, {"circling_clear": 0.15}, {}),
+    "default_circ_clear30": (_CIRCLING, {"circling_clear": 0.3}, {}),
     # the progress term paying in full only while the robot gets at least `reach` m from where
     # it was 10 s before (dead-reckoned from the reported wheel speeds): pocket loops pay little
-    "default_reach03": ("khepera_avoidance", {"reach": 0.3}, {}),
-    "default_reach05": ("khepera_avoidance", {"reach": 0.5}, {}),
+    "default_reach03": (_CIRCLING, {"reach": 0.3}, {}),
+    "default_reach05": (_CIRCLING, {"reach": 0.5}, {}),
     # declared left-right symmetry (learner `mirror`): each weight tied to its mirror image's,
     # so that what is learned with an obstacle on one side is learned on the other (the held
     # reflex and its image untied)
-    "default_mirror": ("khepera_avoidance", {}, {"mirror": _MIRROR}),
-    "front3_mirror": ("khepera_avoidance", {}, {**_FRONT3_REFLEX, "mirror": _MIRROR}),
+    "default_mirror": (_CIRCLING, {}, {"mirror": _MIRROR}),
+    "front3_mirror": (_CIRCLING, {}, {**_FRONT3_REFLEX, "mirror": _MIRROR}),
     # exploration (correlated noise, width 0.3, about 1 s) opening only while the robot stays
     # put (task reach_explore: the reach factor of 0.3 m in 10 s under the level named), also
     # in a frozen policy; the progress term unscaled
-    "default_escape05": ("khepera_avoidance", {**_ESCAPE, "reach_explore": 0.5}, _OU03),
-    "default_escape08": ("khepera_avoidance", {**_ESCAPE, "reach_explore": 0.8}, _OU03),
+    "default_escape05": (_CIRCLING, {**_ESCAPE, "reach_explore": 0.5}, _OU03),
+    "default_escape08": (_CIRCLING, {**_ESCAPE, "reach_explore": 0.8}, _OU03),
     # the same with the spread of the last 20 s of poses (half a pocket's length for a shuttle
     # between its ends, which a 10 s chord misses): under 0.4 m the progress term pays less /
     # the exploration opens (under 0.6 of it)
-    "default_spread": ("khepera_avoidance", _SPREAD, {}),
-    "default_spread_escape": ("khepera_avoidance", {**_SPREAD, "reach_progress": False,
+    "default_spread": (_CIRCLING, _SPREAD, {}),
+    "default_spread_escape": (_CIRCLING, {**_SPREAD, "reach_progress": False,
                                                     "reach_explore": 0.6}, _OU03),
     # the same exploration for the turning agents only (driving on or backing off at random
     # beside an obstacle is what collides)
-    "default_spread_escape_turns": ("khepera_avoidance", {
+    "default_spread_escape_turns": (_CIRCLING, {
         **_SPREAD, "reach_progress": False, "reach_explore": 0.6,
         "reach_explore_agents": (2, 3)}, _OU03),
-    "front3_spread_escape_turns": ("khepera_avoidance", {
+    "front3_spread_escape_turns": (_CIRCLING, {
         **_SPREAD, "reach_progress": False, "reach_explore": 0.6,
         "reach_explore_agents": (2, 3)}, {**_FRONT3_REFLEX, **_OU03}),
+    # the handedness switch (task loop_flip): after a full turn one way within 20 s the task
+    # mirrors left and right for the learner, so a pocket loop's next turn goes the other way
+    "default_flip": (_CIRCLING, {"loop_flip": 1.0, "loop_window": 20.0}, {}),
+    "default_flip075": (_CIRCLING, {"loop_flip": 0.75, "loop_window": 20.0}, {}),
+    "default_flip125": (_CIRCLING, {"loop_flip": 1.25, "loop_window": 20.0}, {}),
+    "default_flip1_w30": (_CIRCLING, {"loop_flip": 1.0, "loop_window": 30.0}, {}),
+    "default_flip15_w30": (_CIRCLING, {"loop_flip": 1.5, "loop_window": 30.0}, {}),
+    "default_flip15_w40": (_CIRCLING, {"loop_flip": 1.5, "loop_window": 40.0}, {}),
+    "front3_flip15_w30": (_CIRCLING, _FLIP, _FRONT3_REFLEX),
+    "front3_flip2_w40": (_CIRCLING, {"loop_flip": 2.0, "loop_window": 40.0},
+                         _FRONT3_REFLEX),
+    "front3_flip_a10": (_CIRCLING, _FLIP, {**_FRONT3_REFLEX, "actor": {
+        **_FRONT3_REFLEX["actor"], "alpha": 10.0}}),
+    "front3e_flip": (_CIRCLING, _FLIP, {**_FRONT3_REFLEX, "inputs": [
+        {"name": "front", "mfs": [_REGION_INPUTS[0]["mfs"][0],
+                                  {"shape": "centre", "centre": 0.08, "sigma": 0.03},
+                                  {"shape": "right", "centre": 0.13, "sigma": 0.03}]},
+        *_REGION_INPUTS[1:]]}),
+    "front3_flip_hold95": (_CIRCLING, {**_FLIP, "hold": 0.95}, _FRONT3_REFLEX),
+    "front3_flip_r15": (_CIRCLING, _FLIP, {"inputs": _FRONT3, "actor": {"prior": [
+        _prior("front", 1, "turn_right", 1.5, fixed=True),
+        _prior("front", 2, "turn_right", 1.5, fixed=True)]}}),
+    "front3_flip": (_CIRCLING, {"loop_flip": 1.0, "loop_window": 20.0}, _FRONT3_REFLEX),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)
@@ -336,6 +370,8 @@ def require_tuning_seed(parser: argparse.ArgumentParser, seed: int) -> None:
 def variant_task_file(name: str) -> TaskFile:
     """The task file of variant ``name`` with its overrides applied."""
     file, settings, learner = {**VARIANTS, **TRIED}[name]
+    file, base = _BASES.get(file, (file, {}))
+    settings = {**base, **settings}
     tf = load_task_file(shipped_task_file(file))
     return dataclasses.replace(tf, learner=tf.learner.replace(**learner),
                                settings=dataclasses.replace(tf.settings, **settings))  # fmt: skip
@@ -386,8 +422,12 @@ def run(variant: str, world: str, seed: int, minutes: float, random_start: bool 
     poses = np.zeros((steps, 3))
     contact = np.zeros(steps, dtype=bool)
     counts = np.zeros(steps, dtype=np.int64)
+    task = loop.runner.task
+    mirrored, switches = getattr(task, "mirrored", False), 0
     for i in range(steps):
         cycle = loop.cycle()
+        if getattr(task, "mirrored", False) != mirrored:  # the handedness switch (loop_flip)
+            mirrored, switches = not mirrored, switches + 1
         touched = loop.sim.in_contact or cycle.collisions != seen
         if cycle.collisions != seen:
             seen = cycle.collisions
@@ -416,7 +456,7 @@ def run(variant: str, world: str, seed: int, minutes: float, random_start: bool 
         "distance_per_minute": dist_min,
         "start": [round(v, 4) for v in loop.start_pose], "random_start": random_start,
         "friction": loop.sim.params.contact_friction, "frozen": policy is not None,
-        "policy": policy, "score": scored.to_dict(),
+        "policy": policy, "handedness_switches": switches, "score": scored.to_dict(),
         "path": np.round(path, 3).tolist(), "path_period_s": every * PERIOD,
     }  # fmt: skip
 
@@ -483,14 +523,18 @@ def report_split(args: Any, runs: list[dict[str, Any]], keys: list[tuple[str, st
         rs = [r for r in runs if r["variant"] == v and r["world"].split(":")[0] == c]
         s = scoring.summarise([{**r["score"], "seed": r["seed"]} for r in rs])
         s["distance_m_mean"] = round(float(np.mean([r["distance_m"] for r in rs])), 2)
+        s["handedness_switches_mean"] = round(float(np.mean(
+            [r.get("handedness_switches", 0) for r in rs])), 2)  # fmt: skip
         summary[f"{v}/{c}"] = s
         modes = ", ".join(f"{m} {d['per_minute']:.2f}/min in {d['runs']} ({d['example_seeds']})"
                           for m, d in s["modes"].items() if d["runs"])  # fmt: skip
+        n = s["handedness_switches_mean"]
+        switched = f"; {n:.1f} handedness switches a run" if n else ""
         print(f"  {label}{v:8s} {c:10s} goal {s['passed']}/{s['runs']} (roams {s['roams']}, "
               f"3x {s['fell_3x']}, none late {s['no_late_collision']}), collisions/min "
               f"{s['collisions_per_minute_mean']}, last {s['last_collision_s_mean']:.0f} s "
               f"(max {s['last_collision_s_max']:.0f}), {s['distance_m_mean']:.1f} m; "
-              f"{modes or 'no failure modes'}")  # fmt: skip
+              f"{modes or 'no failure modes'}{switched}")  # fmt: skip
     return summary
 
 

@@ -4,6 +4,8 @@ evaluation seeds."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from benchmarks import khepera_learning as bench
@@ -92,6 +94,14 @@ def test_every_named_variant_is_a_valid_and_distinct_task() -> None:
         key = (repr(tf.learner.to_dict()), repr(tf.settings))
         assert key not in seen, f"{name} is the same task as {seen.get(key)}"
         seen[key] = name
+    # the default ships the handedness switch; the variants measured before it keep it off,
+    # so that their figures stay reproducible; the flip variants name theirs
+    assert bench.variant_task_file("default").settings.loop_flip > 0.0
+    assert bench.variant_task_file("circling").settings == dataclasses.replace(
+        bench.variant_task_file("default").settings, loop_flip=0.0)
+    assert bench.variant_task_file("front3").settings.loop_flip == 0.0
+    flip = bench.variant_task_file("default_flip").settings
+    assert (flip.loop_flip, flip.loop_window) == (1.0, 20.0)
 
 
 def test_the_step_trace_keeps_to_tuning_seeds_and_traces_its_window(tmp_path, capsys) -> None:

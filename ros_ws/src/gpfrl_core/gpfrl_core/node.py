@@ -337,6 +337,7 @@ class GpfrlNode(Node):
         self.adapter = ADAPTERS[s.task](self, self.on_observation, self.refuse)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
+        self._mirrored = False  # the Khepera task's handedness switch, as last logged
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # (simulated time may stand still)
         if self.save_period > 0.0 and self.learning:
             self.create_timer(self.save_period, self.save, clock=steady)
@@ -408,6 +409,13 @@ class GpfrlNode(Node):
         An observation the task refuses raises ValueError before anything changed (the
         adapter's subscription refuses its message)."""
         step = self.runner.step(observation)
+        if getattr(self.runner.task, "mirrored", False) != self._mirrored:
+            self._mirrored = not self._mirrored
+            self.get_logger().info(
+                "handedness switch (task loop_flip) after a loop: the learner's left is now the "
+                f"robot's {'right' if self._mirrored else 'left'} (gpfrl/probabilities and "
+                "gpfrl/reward name the learner's agents)"
+            )
         self.pub_p.publish(float_array(self.learner.P, ("agent",)))
         self.pub_rbar.publish(float_array(self.learner.rbar, ("agent",)))
         self.pub_r.publish(float_array(np.broadcast_to(step.reward, self.learner.P.shape),

@@ -33,7 +33,7 @@ from gpfrl_core.config import (
     shipped_learner,
 )
 from khepera3.odometry import Pose2D, WheelOdometry
-from khepera3.robot import RING_HEADINGS_DEG, TOP_WHEEL_SPEED, limit_wheels
+from khepera3.robot import RING_HEADINGS_DEG, TOP_WHEEL_SPEED, WHEEL_BASE, limit_wheels
 
 TASKS = ("khepera_avoidance", "cartpole", "dc_motor")
 #: A command below this fraction of max_wheel_speed is never a stall (a slow robot is not one).
@@ -76,6 +76,22 @@ def _within(values: ArrayLike, bound: float) -> bool:
 
 
 # --- Khepera III obstacle avoidance --------------------------------------------------------------
+def mirror_image(regions_deg: tuple[float, ...], what: str) -> NDArray[np.intp]:
+    """For each region (direction, degrees counter-clockwise from forward) the index of its
+    mirror image in the robot's forward axis (itself ahead and behind); ConfigError, naming
+    ``what``, when a region has none among them (within 1e-6 degrees)."""
+    to = np.radians(np.asarray(regions_deg, dtype=np.float64))
+    image = np.empty(to.size, dtype=np.intp)
+    for k, d in enumerate(to):
+        gap = np.abs(np.angle(np.exp(1j * (to + d))))  # angle between region j and -d
+        j = int(np.argmin(gap))
+        if gap[j] > math.radians(1e-6):
+            raise ConfigError(f"{what}: region {k} ({regions_deg[k]:g} degrees) has no mirror "
+                              f"image among regions_deg {list(regions_deg)}")  # fmt: skip
+        image[k] = j
+    return image
+
+
 @dataclass(frozen=True)
 class KheperaTaskConfig:
     """Section 6.2.2: clustering of the IR ring into regions, reward, wheel speeds."""
@@ -147,6 +163,17 @@ class KheperaTaskConfig:
     #: Seconds between readings for the dead reckoning when a reading carries no stamp (the
     #: graph's control period).
     reading_period: float = 0.05
+    #: The handedness switch: once the robot's heading (the reported wheel speeds integrated
+    #: over the readings' stamps) has turned one way by loop_flip full turns within the last
+    #: loop_window seconds, the task mirrors left and right for the learner (the regions
+    #: swapped with their mirror images, the reported wheel speeds swapped on the way in and the
+    #: commanded ones on the way out) until the next such loop. A table that circles a pocket
+    #: with the obstacles on one side then follows them on the other, and a gap it passed on
+    #: the wrong side lies on its turning side; a frozen table switches too. Needs each region's
+    #: mirror image among the regions. 0: off.
+    loop_flip: float = 0.0
+    #: The window (s) of the handedness switch's turn.
+    loop_window: float = 20.0
     #: Subtracted per step: turning x |left - right| / (2 max), against spinning in place.
     turning: float = 0.0
     #: Subtracted per step from the agent of the region on the side the robot keeps turning
@@ -239,7 +266,14 @@ class KheperaTaskConfig:
                               f"got {self.reach_explore}")  # fmt: skip
         if self.reach_explore > 0.0 and self.reach == 0.0:
             raise ConfigError(f"{path}.reach_explore: needs reach (> 0)")
-        for name in ("reach", "reach_window", "reading_period"):
+        if not (math.isfinite(self.loop_flip) and self.loop_flip >= 0.0):
+            raise ConfigError(f"{path}.loop_flip: must be finite and >= 0, got {self.loop_flip}")
+        if self.loop_flip > 0.0 and self.turn_input:
+            raise ConfigError(f"{path}.loop_flip: not with turn_input (the averaged turn would "
+                              "change sign at each switch)")  # fmt: skip
+        if self.loop_flip > 0.0:
+            mirror_image(self.regions_deg, f"{path}.loop_flip")
+        for name in ("reach", "reach_window", "reading_period", "loop_window"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0) or (name != "reach" and value == 0.0):
                 bound = ">= 0" if name == "reach" else "> 0"
@@ -293,6 +327,13 @@ class KheperaAvoidance:
         self._elapsed = 0.0
         self._trail: deque[tuple[float, float, float]] = deque(maxlen=_TRAIL_MAX)
         self._reach_factor = 1.0
+        self._readings = 0
+        # the handedness switch: each region's mirror image, the heading changes (time, rad) of
+        # the window and their sum, and whether the learner's left and right are swapped now
+        self._image = mirror_image(cfg.regions_deg, "khepera") if cfg.loop_flip > 0.0 else None
+        self._turns: deque[tuple[float, float]] = deque()
+        self._turned = 0.0
+        self._mirrored = False
 
     def measured_wheels(self, wheels: ArrayLike) -> None:
         """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms
@@ -313,6 +354,12 @@ class KheperaAvoidance:
         """T, the circling term's averaged signed turn (positive to the left; see
         ``circling``), as :meth:`observe` last updated it."""
         return self._turn
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether the handedness switch (``loop_flip``) has the learner's left and right
+        swapped now."""
+        return self._mirrored
 
     @property
     def reach_pose(self) -> Pose2D:
@@ -390,17 +437,25 @@ class KheperaAvoidance:
                     r -= self.cfg.stall
         return r
 
-    def _term_wheels(self) -> NDArray[np.float64]:
-        """[left, right] (m/s) for the progress and circling terms: the reported speeds, or the
-        last command (``progress_from: commanded``, or before any report)."""
+    def _robot_wheels(self) -> NDArray[np.float64]:
+        """[left, right] (m/s) of the robot: the reported speeds, or the last command
+        (``progress_from: commanded``, or before any report)."""
         use_measured = self.cfg.progress_from == "measured" and self._measured is not None
         return self._measured if use_measured else self._last_wheels  # type: ignore[return-value]
+
+    def _term_wheels(self) -> NDArray[np.float64]:
+        """[left, right] (m/s) for the progress and circling terms: :meth:`_robot_wheels` as
+        the learner sees them (swapped while the handedness switch mirrors)."""
+        wheels = self._robot_wheels()
+        return wheels[::-1] if self._mirrored else wheels
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
         to the robot's limit, the turn kept)."""
         wheels = np.asarray(u, dtype=np.float64) * self.cfg.max_wheel_speed / self.cfg.output_scale
         wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
+        if self._mirrored:  # the learner's left is the robot's right
+            wheels = wheels[::-1].copy()
         if self.cfg.robot_limit > 0.0:
             wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
                                            self.cfg.robot_limit))  # fmt: skip
@@ -436,23 +491,59 @@ class KheperaAvoidance:
             left, right = self._term_wheels()
             d, vmax = self.cfg.circling_decay, self.cfg.max_wheel_speed
             self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
-        if self.cfg.reach > 0.0:
-            self._update_reach(observation.stamp)
+        if self.cfg.reach > 0.0 or self.cfg.loop_flip > 0.0:
+            dt = self._advance(observation.stamp)
+            if self.cfg.reach > 0.0:
+                self._update_reach(dt)
+            if self.cfg.loop_flip > 0.0:
+                self._update_loop(dt)
+        if self._mirrored:
+            x = x[self._image]
         if self.cfg.turn_input:
             x = np.append(x, self._turn)
         return x
 
-    def _update_reach(self, stamp: float | None) -> None:
-        """Dead-reckon the pose over the time since the last reading (the term wheels, held
-        over it) and set the reach factor from the pose reach_window seconds before."""
+    def _advance(self, stamp: float | None) -> float:
+        """The seconds since the last reading (0 at the first; ``reading_period`` without
+        stamps; clamped to [0, _LONGEST_GAP]: a stamp going back moves nothing), added to the
+        time elapsed."""
         dt = self.cfg.reading_period
         if stamp is not None and self._stamp is not None:
-            dt = min(max(stamp - self._stamp, 0.0), _LONGEST_GAP)  # a stamp going back: 0
+            dt = min(max(stamp - self._stamp, 0.0), _LONGEST_GAP)
         self._stamp = stamp if stamp is not None else self._stamp
+        self._readings += 1
+        if self._readings == 1:
+            return 0.0
+        self._elapsed += dt
+        return dt
+
+    def _update_loop(self, dt: float) -> None:
+        """The handedness switch (``loop_flip``): add the heading change of the robot's wheel
+        speeds over ``dt`` to the window's; a turn of loop_flip full turns one way in it
+        swaps left and right for the learner and starts the window afresh (the averaged turn
+        T changes sign with the learner's frame)."""
+        left, right = self._robot_wheels()
+        d_yaw = (right - left) / WHEEL_BASE * dt
+        turns = self._turns
+        if len(turns) == _TRAIL_MAX:  # readings faster than the window can hold
+            self._turned -= turns.popleft()[1]
+        turns.append((self._elapsed, d_yaw))
+        self._turned += d_yaw
+        while turns and turns[0][0] <= self._elapsed - self.cfg.loop_window:
+            self._turned -= turns.popleft()[1]
+        if abs(self._turned) >= 2.0 * math.pi * self.cfg.loop_flip:
+            self._mirrored = not self._mirrored
+            turns.clear()
+            self._turned = 0.0
+            self._turn = -self._turn
+
+    def _update_reach(self, dt: float) -> None:
+        """Dead-reckon the pose over the ``dt`` s since the last reading (the robot's wheel
+        speeds, held over it) and set the reach factor from the pose reach_window seconds
+        before."""
         if self._trail:
-            left, right = self._term_wheels()
+            left, right = self._robot_wheels()
             self._odometry.move(left * dt, right * dt)
-            self._elapsed += dt
         pose = self._odometry.pose
         trail, window = self._trail, self.cfg.reach_window
         trail.append((self._elapsed, pose.x, pose.y))

@@ -14,7 +14,12 @@
 # - the learner learners/khepera_reflex.yaml: the declared turn-right prior held fixed;
 # - circling: 4 -- a turn kept up for seconds (the wheel speeds' signed turn averaged over
 #   about 5 s) costs the agent of the side turned toward: small loops between a few obstacles
-#   no longer pay their progress reward.
+#   no longer pay their progress reward;
+# - loop_flip: 2 in loop_window: 40 s -- the handedness switch, declared prior knowledge: after
+#   two full turns one way within 40 s (the reported wheel speeds' heading) the task mirrors
+#   left and right for the learner until the next such loop, so that a table circling a
+#   pocket with the obstacles on one side follows them on the other and takes the gap it kept
+#   passing (docs/gpfrl.md, "A reactive table circles a pocket with one hand").
 # tasks/khepera_printed.yaml is appendix D as printed.
 task: khepera_avoidance
 learner: khepera_reflex
@@ -26,5 +31,7 @@ settings:
   reward: per_region           # appendix D
   progress: 0.2                # + 0.2 x forward speed / max per step: travelling pays
   circling: 4.0                # - 4 x |averaged turn| for the agent of the side turned to
+  loop_flip: 2.0               # full turns one way that switch the learner's left and right
+  loop_window: 40.0            # s, the window of those turns
   max_wheel_speed: 0.0833      # m/s: appendix D's 12000 firmware units
   output_scale: 12000.0        # appendix D's gain: wheels = u / 12000 * max_wheel_speed

@@ -313,6 +313,51 @@ def test_the_reach_factor_pays_progress_for_getting_away_not_for_a_small_loop() 
             dataclasses.replace(cfg, **bad).check("settings", 4)
 
 
+def test_the_handedness_switch_mirrors_left_and_right_after_a_loop() -> None:
+    cfg = KheperaTaskConfig(regions_deg=(0.0, 180.0, 45.0, -45.0), clustering="max",
+                            loop_flip=1.0, loop_window=20.0, circling=1.0, max_wheel_speed=0.1,
+                            output_scale=1.0)  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    ring = np.zeros(9)
+    ring[2] = 0.5  # left_45 (42.8 degrees) near: the front-left region
+    spin = np.array([-0.05, 0.05])  # on the spot to the left: 0.1 / wheel base, 1.13 rad/s
+    for k in range(112):  # a full turn takes 2 pi / 1.131 / 0.05 = 111.1 intervals
+        x = task.observe(KheperaObservation(ring, spin, 0.05 * k))
+        assert not task.mirrored
+    assert x[2] > 0.4 and x[3] < 0.05 and task.averaged_turn > 0.0
+    assert task.wheel_speeds([1.0, 0.0]).tolist() == [0.1, 0.0]
+    x = task.observe(KheperaObservation(ring, spin, 0.05 * 112))  # 112 intervals: a turn
+    assert task.mirrored
+    # the learner sees the obstacle on its right, turns the other way, and pays there
+    assert x[3] > 0.4 and x[2] < 0.05 and task.averaged_turn < 0.0
+    # (and its circling cost: the turn is to its right now)
+    np.testing.assert_allclose(task.reward(np.where(x > 0.4, 0.2, 0.0))[2:],
+                               [0.0, -1.0 - abs(task.averaged_turn)])
+    assert task.wheel_speeds([1.0, 0.0]).tolist() == [0.0, 0.1]  # its left wheel is the right
+    assert task.last_command.tolist() == [0.0, 0.1]
+    # the window starts afresh: another full turn the same way switches back
+    for k in range(113, 113 + 111):
+        task.observe(KheperaObservation(ring, spin, 0.05 * k))
+        assert task.mirrored
+    task.observe(KheperaObservation(ring, spin, 0.05 * 224))
+    assert not task.mirrored
+    # a turn that takes longer than the window for a full turn never switches, nor does the
+    # task without loop_flip
+    slow, off = KheperaAvoidance(cfg), KheperaAvoidance(dataclasses.replace(cfg, loop_flip=0.0))
+    for k in range(2400):  # 2 minutes at 0.3 rad/s: 6 full turns, under one in 20 s
+        slow.observe(KheperaObservation(ring, np.array([-0.01326, 0.01326]), 0.05 * k))
+        off.observe(KheperaObservation(ring, spin, 0.05 * k))
+        assert not slow.mirrored and not off.mirrored
+    for bad, message in (({"loop_flip": -1.0}, "loop_flip: must be"),
+                         ({"loop_flip": float("nan")}, "loop_flip: must be"),
+                         ({"regions_deg": (0.0, 90.0)}, "region 1 .90 degrees. has no mirror"),
+                         ({"loop_window": 0.0}, "loop_window: must be")):
+        with pytest.raises(Exception, match=message):
+            dataclasses.replace(cfg, **bad).check("settings", len(bad.get("regions_deg", "1234")))
+    with pytest.raises(Exception, match="loop_flip: not with turn_input"):
+        dataclasses.replace(cfg, turn_input=True).check("settings", 5)
+
+
 def test_exploration_opens_while_the_robot_stays_put_with_reach_explore() -> None:
     cfg = KheperaTaskConfig(progress=1.0, reach=0.3, reach_progress=False, reach_explore=0.5,
                             max_wheel_speed=0.1, output_scale=1.0)  # fmt: skip
