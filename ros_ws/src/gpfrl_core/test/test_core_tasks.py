@@ -356,6 +356,21 @@ def test_the_handedness_switch_mirrors_left_and_right_after_a_loop() -> None:
             dataclasses.replace(cfg, **bad).check("settings", len(bad.get("regions_deg", "1234")))
     with pytest.raises(Exception, match="loop_flip: not with turn_input"):
         dataclasses.replace(cfg, turn_input=True).check("settings", 5)
+    # the switch is the task's: a frozen policy's commands switch hands too
+    tf = load_task_file(TASKS / "khepera_avoidance.yaml")
+    assert tf.settings.loop_flip > 0.0  # the default ships it
+    frozen = Runner(make_task(tf), GPFRL(tf.learner), learning=False)
+    first = frozen.step(KheperaObservation(ring, spin, 0.0)).command  # front-left near
+    assert first[0] > first[1]  # the held reflex turns the robot right
+    weights = frozen.learner.state.w.copy()
+    k = 1
+    while not frozen.task.mirrored:  # spinning left: two full turns
+        assert k < 400
+        frozen.step(KheperaObservation(ring, spin, 0.05 * k))
+        k += 1
+    after = frozen.step(KheperaObservation(ring, spin, 0.05 * k)).command
+    np.testing.assert_allclose(after, first[::-1])  # the same table, mirrored: it turns left
+    np.testing.assert_array_equal(frozen.learner.state.w, weights)  # and nothing learned
 
 
 def test_exploration_opens_while_the_robot_stays_put_with_reach_explore() -> None:
