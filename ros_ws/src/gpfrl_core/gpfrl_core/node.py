@@ -84,6 +84,9 @@ PLANT_STATE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
 #: Seconds between two warnings about refused messages (each one is counted).
 REFUSED_WARN_PERIOD = 5.0
+#: History depth of gpfrl/step and gpfrl/trial (reliable): what a reader that stalls can
+#: still get resent (a plant demo counts its trials from every one of them).
+COUNT_DEPTH = 1000
 
 
 def default_policy_file(task: str) -> Path:
@@ -329,8 +332,11 @@ class GpfrlNode(Node):
         self.pub_p = self.create_publisher(Float64MultiArray, "gpfrl/probabilities", 10)
         self.pub_rbar = self.create_publisher(Float64MultiArray, "gpfrl/internal_reinforcement", 10)
         self.pub_r = self.create_publisher(Float64MultiArray, "gpfrl/reward", 10)
-        self.pub_step = self.create_publisher(UInt64, "gpfrl/step", 10)
-        self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", 10)
+        # the step and trial counts keep a deep history: a reader that stalls for a moment
+        # (a recorder flushing a chunk while a plant runs in lock-step at thousands of steps a
+        # second) gets the ones it missed resent, and a plant's trial figures need every one
+        self.pub_step = self.create_publisher(UInt64, "gpfrl/step", COUNT_DEPTH)
+        self.pub_trial = self.create_publisher(UInt64, "gpfrl/trial", COUNT_DEPTH)
         self.pub_table = self.create_publisher(Float64MultiArray, "gpfrl/rule_table", RELIABLE)
         #: Messages refused per topic (see the module's docstring).
         self.refused: Counter[str] = Counter()
