@@ -422,12 +422,8 @@ def run(variant: str, world: str, seed: int, minutes: float, random_start: bool 
     poses = np.zeros((steps, 3))
     contact = np.zeros(steps, dtype=bool)
     counts = np.zeros(steps, dtype=np.int64)
-    task = loop.runner.task
-    mirrored, switches = getattr(task, "mirrored", False), 0
     for i in range(steps):
         cycle = loop.cycle()
-        if getattr(task, "mirrored", False) != mirrored:  # the handedness switch (loop_flip)
-            mirrored, switches = not mirrored, switches + 1
         touched = loop.sim.in_contact or cycle.collisions != seen
         if cycle.collisions != seen:
             seen = cycle.collisions
@@ -456,7 +452,8 @@ def run(variant: str, world: str, seed: int, minutes: float, random_start: bool 
         "distance_per_minute": dist_min,
         "start": [round(v, 4) for v in loop.start_pose], "random_start": random_start,
         "friction": loop.sim.params.contact_friction, "frozen": policy is not None,
-        "policy": policy, "handedness_switches": switches, "score": scored.to_dict(),
+        "policy": policy, "handedness_switches": getattr(loop.runner.task, "switches", 0),
+        "score": scored.to_dict(),
         "path": np.round(path, 3).tolist(), "path_period_s": every * PERIOD,
     }  # fmt: skip
 

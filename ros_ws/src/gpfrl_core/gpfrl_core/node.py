@@ -343,7 +343,7 @@ class GpfrlNode(Node):
         self.adapter = ADAPTERS[s.task](self, self.on_observation, self.refuse)
         self.runner = Runner(make_task(tf), self.learner, self.learning,
                              self.adapter.plant_resets)  # fmt: skip
-        self._mirrored = False  # the Khepera task's handedness switch, as last logged
+        self._switches = 0  # the Khepera task's handedness switches, as last logged
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # (simulated time may stand still)
         if self.save_period > 0.0 and self.learning:
             self.create_timer(self.save_period, self.save, clock=steady)
@@ -415,11 +415,12 @@ class GpfrlNode(Node):
         An observation the task refuses raises ValueError before anything changed (the
         adapter's subscription refuses its message)."""
         step = self.runner.step(observation)
-        if getattr(self.runner.task, "mirrored", False) != self._mirrored:
-            self._mirrored = not self._mirrored
+        switches = getattr(self.runner.task, "switches", 0)
+        if switches != self._switches:
+            self._switches = switches
             self.get_logger().info(
                 "handedness switch (task loop_flip) after a loop: the learner's left is now the "
-                f"robot's {'right' if self._mirrored else 'left'} (gpfrl/probabilities and "
+                f"robot's {'right' if switches % 2 else 'left'} (gpfrl/probabilities and "
                 "gpfrl/reward name the learner's agents)"
             )
         self.pub_p.publish(float_array(self.learner.P, ("agent",)))

@@ -327,13 +327,13 @@ class KheperaAvoidance:
         self._elapsed = 0.0
         self._trail: deque[tuple[float, float, float]] = deque(maxlen=_TRAIL_MAX)
         self._reach_factor = 1.0
-        self._readings = 0
+        self._started = False  # a reading was taken (the first moves nothing)
         # the handedness switch: each region's mirror image, the heading changes (time, rad) of
-        # the window and their sum, and whether the learner's left and right are swapped now
+        # the window and their sum, and how often it has changed hands (odd: mirrored now)
         self._image = mirror_image(cfg.regions_deg, "khepera") if cfg.loop_flip > 0.0 else None
         self._turns: deque[tuple[float, float]] = deque()
         self._turned = 0.0
-        self._mirrored = False
+        self._switches = 0
 
     def measured_wheels(self, wheels: ArrayLike) -> None:
         """The wheel speeds [left, right] (m/s) the robot reports, for the progress terms
@@ -358,8 +358,13 @@ class KheperaAvoidance:
     @property
     def mirrored(self) -> bool:
         """Whether the handedness switch (``loop_flip``) has the learner's left and right
-        swapped now."""
-        return self._mirrored
+        swapped now (after an odd number of :attr:`switches`)."""
+        return self._switches % 2 == 1
+
+    @property
+    def switches(self) -> int:
+        """How many times the handedness switch has changed hands so far."""
+        return self._switches
 
     @property
     def reach_pose(self) -> Pose2D:
@@ -447,14 +452,14 @@ class KheperaAvoidance:
         """[left, right] (m/s) for the progress and circling terms: :meth:`_robot_wheels` as
         the learner sees them (swapped while the handedness switch mirrors)."""
         wheels = self._robot_wheels()
-        return wheels[::-1] if self._mirrored else wheels
+        return wheels[::-1] if self.mirrored else wheels
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
         """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
         to the robot's limit, the turn kept)."""
         wheels = np.asarray(u, dtype=np.float64) * self.cfg.max_wheel_speed / self.cfg.output_scale
         wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
-        if self._mirrored:  # the learner's left is the robot's right
+        if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
         if self.cfg.robot_limit > 0.0:
             wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
@@ -497,7 +502,7 @@ class KheperaAvoidance:
                 self._update_reach(dt)
             if self.cfg.loop_flip > 0.0:
                 self._update_loop(dt)
-        if self._mirrored:
+        if self.mirrored:
             x = x[self._image]
         if self.cfg.turn_input:
             x = np.append(x, self._turn)
@@ -511,8 +516,8 @@ class KheperaAvoidance:
         if stamp is not None and self._stamp is not None:
             dt = min(max(stamp - self._stamp, 0.0), _LONGEST_GAP)
         self._stamp = stamp if stamp is not None else self._stamp
-        self._readings += 1
-        if self._readings == 1:
+        if not self._started:
+            self._started = True
             return 0.0
         self._elapsed += dt
         return dt
@@ -532,7 +537,7 @@ class KheperaAvoidance:
         while turns and turns[0][0] <= self._elapsed - self.cfg.loop_window:
             self._turned -= turns.popleft()[1]
         if abs(self._turned) >= 2.0 * math.pi * self.cfg.loop_flip:
-            self._mirrored = not self._mirrored
+            self._switches += 1
             turns.clear()
             self._turned = 0.0
             self._turn = -self._turn
