@@ -166,6 +166,15 @@ _ESCAPE = {"reach": 0.3, "reach_progress": False}
 _OU03 = {"exploration": {"width": "constant", "sigma0": 0.3, "correlation": 0.95}}
 _MIRROR = (("front_left", "front_right"), ("turn_left", "turn_right"))
 _FLIP = {"loop_flip": 1.5, "loop_window": 30.0}
+
+
+def _front3_stop(weight: float) -> dict[str, Any]:
+    """``front3``'s learner with forward's weight held at ``weight`` where the front is very
+    near."""
+    prior = [*_FRONT3_REFLEX["actor"]["prior"], _prior("front", 2, "forward", weight, fixed=True)]
+    return {"inputs": _FRONT3, "actor": {"prior": prior}}
+
+
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -353,6 +362,26 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
         _prior("front", 1, "turn_right", 1.5, fixed=True),
         _prior("front", 2, "turn_right", 1.5, fixed=True)]}}),
     "front3_flip": (_CIRCLING, {"loop_flip": 1.0, "loop_window": 20.0}, _FRONT3_REFLEX),
+    # a graded cost before a collision (task near_cost, near_onset): a region's agent pays
+    # in proportion as its region closes from the onset to the threshold, so that a sparse
+    # world, where the robot seldom collides, still teaches not to drive on toward what is near
+    "default_near03": ("khepera_avoidance", {"near_cost": 0.3, "near_onset": 0.08}, {}),
+    "default_near06": ("khepera_avoidance", {"near_cost": 0.6, "near_onset": 0.08}, {}),
+    "default_near03_o05": ("khepera_avoidance", {"near_cost": 0.3, "near_onset": 0.05}, {}),
+    # `front3` with the default's switch and a second held reflex, "do not drive on when the
+    # front is very near" (forward's weight held at -3 or -1.5, P 0.05 or 0.18, in the rules
+    # of front very near): a table learned where the front closes slowly (walls met at an
+    # angle) drives on in "near", and frozen where an obstacle appears close ahead it scrapes on
+    "front3_flip2_stop": ("khepera_avoidance", {}, _front3_stop(-3.0)),
+    "front3_flip2_stop15": ("khepera_avoidance", {}, _front3_stop(-1.5)),
+    # the wheel speeds held to the maximum by one factor (task saturation: scale), not each
+    # wheel clipped on its own: the turn of a fast command that turns is kept
+    "default_keep_turn": ("khepera_avoidance", {"saturation": "scale"}, {}),
+    "default_flip15_keep_turn": (_CIRCLING, {**_FLIP, "saturation": "scale"}, {}),
+    "front3_flip2_keep_turn": ("khepera_avoidance", {"saturation": "scale"}, _FRONT3_REFLEX),
+    "front3_keep_turn": (_CIRCLING, {**_FLIP, "saturation": "scale"}, _FRONT3_REFLEX),
+    "front3_flip2_keep_turn_near03": ("khepera_avoidance", {
+        "saturation": "scale", "near_cost": 0.3, "near_onset": 0.08}, _FRONT3_REFLEX),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

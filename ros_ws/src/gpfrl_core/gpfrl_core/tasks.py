@@ -124,6 +124,13 @@ class KheperaTaskConfig:
     hold: float = 0.0
     #: A region reading at or above this is a collision: agent k gets -1 (section 6.2.2.1).
     threshold: float = 0.15
+    #: A graded cost before a collision: agent k also gets -near_cost x (x_k - near_onset) /
+    #: (threshold - near_onset) while its region k reads between near_onset and the threshold
+    #: (at the threshold the collision's -1 takes over), so that closing in on an obstacle is
+    #: taught before touching it, also where a sparse world never lets it collide. 0: off.
+    near_cost: float = 0.0
+    #: Where the graded cost starts (with near_cost, in [0, threshold)).
+    near_onset: float = 0.08
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides; ahead: per_region, and the agent of the region
     #: nearest ahead also gets -ahead_weight when a region ahead of the robot (within 90
@@ -217,6 +224,11 @@ class KheperaTaskConfig:
     #: Scale of the learner's output to eq. 6.7: wheel = u * max_wheel_speed / output_scale
     #: (appendix D's gain of 12000 with A_forward = 2.5: u = 12000 * v).
     output_scale: float = 12000.0
+    #: How eq. 6.7's wheel speeds are held to max_wheel_speed: clip, each wheel on its own
+    #: (appendix D: a fast forward command with a turn in it loses most of the turn, 2.13 and
+    #: 0.69 of the maximum become 1 and 0.69); scale, both wheels by one factor
+    #: (khepera3.robot.limit_wheels), so that the path's curvature is kept (1 and 0.32).
+    saturation: str = field(default="clip", metadata=choices("clip", "scale"))
     #: The robot's own wheel limit (m/s, the driver's max_wheel_speed): a faster command is
     #: scaled down as the driver scales it (both wheels by one factor,
     #: ``khepera3.robot.limit_wheels``), so that the progress terms credit the command the robot
@@ -251,6 +263,11 @@ class KheperaTaskConfig:
         if any(not 0.0 < h <= 180.0 for h in self.half_widths_deg):
             raise ConfigError(f"{path}.half_widths_deg: each must be in (0, 180], "
                               f"got {list(self.half_widths_deg)}")  # fmt: skip
+        if not (math.isfinite(self.near_cost) and self.near_cost >= 0.0):
+            raise ConfigError(f"{path}.near_cost: must be finite and >= 0, got {self.near_cost}")
+        if self.near_cost > 0.0 and not 0.0 <= self.near_onset < self.threshold:
+            raise ConfigError(f"{path}.near_onset: must be in [0, threshold {self.threshold:g}), "
+                              f"got {self.near_onset}")  # fmt: skip
         if not 0.0 <= self.ahead_weight <= 1.0:
             raise ConfigError(f"{path}.ahead_weight: must be in [0, 1], got {self.ahead_weight}")
         if not self.circling >= 0.0:
@@ -412,6 +429,10 @@ class KheperaAvoidance:
         r = np.broadcast_to(r, regions.shape).astype(np.float64)
         if self.cfg.reward == "ahead" and np.any(hit[self._ahead]):
             r[self._front] = min(r[self._front], -self.cfg.ahead_weight)
+        if self.cfg.near_cost > 0.0:
+            onset = self.cfg.near_onset
+            ramp = np.clip((regions - onset) / (self.cfg.threshold - onset), 0.0, 1.0)
+            r -= self.cfg.near_cost * np.where(hit, 0.0, ramp)
         vmax = self.cfg.max_wheel_speed
         left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
@@ -455,10 +476,15 @@ class KheperaAvoidance:
         return wheels[::-1] if self.mirrored else wheels
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (and
-        to the robot's limit, the turn kept)."""
+        """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (each
+        wheel clipped, or both scaled with ``saturation: scale``) and to the robot's limit (the
+        turn kept)."""
         wheels = np.asarray(u, dtype=np.float64) * self.cfg.max_wheel_speed / self.cfg.output_scale
-        wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
+        if self.cfg.saturation == "scale":
+            wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
+                                           self.cfg.max_wheel_speed))  # fmt: skip
+        else:
+            wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
         if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
         if self.cfg.robot_limit > 0.0:

@@ -161,6 +161,25 @@ def test_the_ahead_reward_also_charges_the_forward_agent_for_the_regions_ahead()
                                   [0, 0, -1, 0])  # fmt: skip
 
 
+def test_near_cost_charges_each_region_s_agent_as_its_region_closes_in() -> None:
+    cfg = KheperaTaskConfig(near_cost=0.4, near_onset=0.05, threshold=0.15)
+    task = KheperaAvoidance(cfg)
+    np.testing.assert_allclose(task.reward(np.array([0.04, 0.0, 0.05, 0.0])), 0.0)  # far
+    # halfway from the onset to the threshold: half the cost, for that region's agent only
+    np.testing.assert_allclose(task.reward(np.array([0.10, 0.0, 0.0, 0.125])),
+                               [-0.2, 0.0, 0.0, -0.3])  # fmt: skip
+    # at the threshold the collision's -1 alone
+    np.testing.assert_allclose(task.reward(np.array([0.15, 0.0, 0.12, 0.0])),
+                               [-1.0, 0.0, -0.28, 0.0])  # fmt: skip
+    off = KheperaAvoidance(KheperaTaskConfig(threshold=0.15))
+    np.testing.assert_allclose(off.reward(np.array([0.14, 0.1, 0.1, 0.1])), 0.0)
+    with pytest.raises(Exception, match="near_onset"):
+        dataclasses.replace(cfg, near_onset=0.15).check("settings", 4)
+    KheperaTaskConfig(threshold=0.05).check("settings", 4)  # off: its onset is not checked
+    with pytest.raises(Exception, match="near_cost"):
+        dataclasses.replace(cfg, near_cost=-1.0).check("settings", 4)
+
+
 def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
     cfg = KheperaTaskConfig(progress=0.2, progress_clear=0.15, max_wheel_speed=0.1,
                             output_scale=1.0, progress_from="commanded")  # fmt: skip
@@ -431,6 +450,17 @@ def test_wheel_speeds_of_eq_6_7_are_limited() -> None:
     task = KheperaAvoidance(KheperaTaskConfig(max_wheel_speed=0.0833, output_scale=12000.0))
     np.testing.assert_allclose(task.wheel_speeds([6000.0, -6000.0]), [0.04165, -0.04165])
     np.testing.assert_allclose(task.wheel_speeds([36000.0, 0.0]), [0.0833, 0.0])
+
+
+def test_saturation_scale_keeps_the_curvature_of_a_fast_turning_command() -> None:
+    """The mix of docs/gpfrl.md's example rule asks for 2.13 and 0.69 of the maximum."""
+    cfg = KheperaTaskConfig(max_wheel_speed=0.1, output_scale=1.0)  # u: in units of the max
+    clipped = KheperaAvoidance(cfg).wheel_speeds([2.13, 0.69])
+    np.testing.assert_allclose(clipped, [0.1, 0.069])  # appendix D's clip: nearly straight on
+    task = KheperaAvoidance(dataclasses.replace(cfg, saturation="scale"))
+    np.testing.assert_allclose(task.wheel_speeds([2.13, 0.69]), [0.1, 0.1 * 0.69 / 2.13])
+    np.testing.assert_allclose(task.wheel_speeds([-3.0, 1.5]), [-0.1, 0.05])
+    np.testing.assert_allclose(task.wheel_speeds([0.4, -0.2]), [0.04, -0.02])  # within: as is
 
 
 def test_the_robots_limit_scales_both_wheels_and_is_what_the_reward_credits() -> None:
