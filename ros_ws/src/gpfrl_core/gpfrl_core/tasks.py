@@ -76,6 +76,11 @@ def _within(values: ArrayLike, bound: float) -> bool:
 
 
 # --- Khepera III obstacle avoidance --------------------------------------------------------------
+def _scaled(wheels: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
+    """[left, right] scaled by one factor to within +-``limit`` (``limit_wheels``)."""
+    return np.array(limit_wheels(float(wheels[0]), float(wheels[1]), limit))
+
+
 def mirror_image(regions_deg: tuple[float, ...], what: str) -> NDArray[np.intp]:
     """For each region (direction, degrees counter-clockwise from forward) the index of its
     mirror image in the robot's forward axis (itself ahead and behind); ConfigError, naming
@@ -325,6 +330,7 @@ class KheperaAvoidance:
             raise ConfigError(f"khepera: region {int(empty[0])} has no sensor within "
                               f"{widths[empty[0]]:g} degrees")  # fmt: skip
         self._max = cfg.clustering == "max"
+        self._scale = cfg.saturation == "scale"
         self.weights = weights / (widths[:, None] if self._max
                                   else weights.sum(axis=1, keepdims=True))  # fmt: skip
         to = np.radians(np.asarray(cfg.regions_deg))  # the regions nearest ahead and behind
@@ -479,17 +485,13 @@ class KheperaAvoidance:
         """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (each
         wheel clipped, or both scaled with ``saturation: scale``) and to the robot's limit (the
         turn kept)."""
-        wheels = np.asarray(u, dtype=np.float64) * self.cfg.max_wheel_speed / self.cfg.output_scale
-        if self.cfg.saturation == "scale":
-            wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
-                                           self.cfg.max_wheel_speed))  # fmt: skip
-        else:
-            wheels = np.clip(wheels, -self.cfg.max_wheel_speed, self.cfg.max_wheel_speed)
+        vmax = self.cfg.max_wheel_speed
+        wheels = np.asarray(u, dtype=np.float64) * vmax / self.cfg.output_scale
+        wheels = _scaled(wheels, vmax) if self._scale else np.clip(wheels, -vmax, vmax)
         if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
         if self.cfg.robot_limit > 0.0:
-            wheels = np.array(limit_wheels(float(wheels[0]), float(wheels[1]),
-                                           self.cfg.robot_limit))  # fmt: skip
+            wheels = _scaled(wheels, self.cfg.robot_limit)
         self._last_wheels = wheels
         return wheels
 
