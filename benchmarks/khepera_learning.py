@@ -23,9 +23,13 @@ path as ``make demo`` (``tests/test_khepera_in_process.py``). Variants compared
   regions' peak hold (``hold: 0.9``, learner ``learners/khepera_reflex.yaml``);
 * ``circling``: ``max45_hold`` with the circling term (``circling: 4``: a turn kept up for
   seconds costs the agent of that side);
-* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``circling`` with the
-  handedness switch (``loop_flip: 2`` in ``loop_window: 40`` s: after two full turns one way
-  the task mirrors left and right for the learner until the next such loop).
+* ``switch``: ``circling`` with the handedness switch (``loop_flip: 2`` in ``loop_window: 40``
+  s: after two full turns one way the task mirrors left and right for the learner until the
+  next such loop);
+* ``default``: ``tasks/khepera_avoidance.yaml``, the node's default: ``switch`` with the
+  slowed approach (``saturation: scale``: the wheels held to the maximum by one factor, the
+  turn kept; ``near_slow: 0.8`` from ``near_onset: 0.03``: the command's forward part scaled
+  down to a fifth as the nearest region ahead closes in on the threshold).
 
 Reported per run: collisions per minute, the step and time of the last collision (learned when
 no collision follows), distance travelled, forward progress (rocking makes none), the distance
@@ -95,8 +99,13 @@ _FIXED = {"actor": {"prior": [{"input": "front", "mf": 1, "agent": "turn_right",
 #: The default before the handedness switch joined it (task ``loop_flip``, issue 14): the base
 #: of the variants measured before, which keep the switch off unless they name it.
 _CIRCLING = "khepera_avoidance, no handedness switch"
+#: The default before the slowed approach joined it (task ``saturation: scale``,
+#: ``near_slow``): the base of the variants measured with the handedness switch.
+_SWITCH = "khepera_avoidance, wheels clipped, no slowing"
+_UNSLOWED = {"saturation": "clip", "near_slow": 0.0}
 _BASES: dict[str, tuple[str, dict[str, Any]]] = {
-    _CIRCLING: ("khepera_avoidance", {"loop_flip": 0.0})}
+    _CIRCLING: ("khepera_avoidance", {"loop_flip": 0.0, **_UNSLOWED}),
+    _SWITCH: ("khepera_avoidance", _UNSLOWED)}
 #: name -> (shipped task file or a base of _BASES, overrides of its settings, overrides of its
 #: learner sections)
 VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
@@ -111,6 +120,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "max45_fixed": ("khepera_progress", {"clustering": "max", **_AHEAD_45}, _FIXED),
     "max45_hold": (_CIRCLING, {"circling": 0.0}, {}),
     "circling": (_CIRCLING, {}, {}),
+    "switch": (_SWITCH, {}, {}),
     "default": ("khepera_avoidance", {}, {}),
 }  # fmt: skip
 _MAX45 = {"clustering": "max", **_AHEAD_45}
@@ -365,23 +375,44 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # a graded cost before a collision (task near_cost, near_onset): a region's agent pays
     # in proportion as its region closes from the onset to the threshold, so that a sparse
     # world, where the robot seldom collides, still teaches not to drive on toward what is near
-    "default_near03": ("khepera_avoidance", {"near_cost": 0.3, "near_onset": 0.08}, {}),
-    "default_near06": ("khepera_avoidance", {"near_cost": 0.6, "near_onset": 0.08}, {}),
-    "default_near03_o05": ("khepera_avoidance", {"near_cost": 0.3, "near_onset": 0.05}, {}),
+    "default_near03": (_SWITCH, {"near_cost": 0.3, "near_onset": 0.08}, {}),
+    "default_near06": (_SWITCH, {"near_cost": 0.6, "near_onset": 0.08}, {}),
+    "default_near03_o05": (_SWITCH, {"near_cost": 0.3, "near_onset": 0.05}, {}),
     # `front3` with the default's switch and a second held reflex, "do not drive on when the
     # front is very near" (forward's weight held at -3 or -1.5, P 0.05 or 0.18, in the rules
     # of front very near): a table learned where the front closes slowly (walls met at an
     # angle) drives on in "near", and frozen where an obstacle appears close ahead it scrapes on
-    "front3_flip2_stop": ("khepera_avoidance", {}, _front3_stop(-3.0)),
-    "front3_flip2_stop15": ("khepera_avoidance", {}, _front3_stop(-1.5)),
+    "front3_flip2_stop": (_SWITCH, {}, _front3_stop(-3.0)),
+    "front3_flip2_stop15": (_SWITCH, {}, _front3_stop(-1.5)),
     # the wheel speeds held to the maximum by one factor (task saturation: scale), not each
     # wheel clipped on its own: the turn of a fast command that turns is kept
-    "default_keep_turn": ("khepera_avoidance", {"saturation": "scale"}, {}),
+    "default_keep_turn": (_SWITCH, {"saturation": "scale"}, {}),
     "default_flip15_keep_turn": (_CIRCLING, {**_FLIP, "saturation": "scale"}, {}),
-    "front3_flip2_keep_turn": ("khepera_avoidance", {"saturation": "scale"}, _FRONT3_REFLEX),
+    "front3_flip2_keep_turn": (_SWITCH, {"saturation": "scale"}, _FRONT3_REFLEX),
     "front3_keep_turn": (_CIRCLING, {**_FLIP, "saturation": "scale"}, _FRONT3_REFLEX),
-    "front3_flip2_keep_turn_near03": ("khepera_avoidance", {
+    "front3_flip2_keep_turn_near03": (_SWITCH, {
         "saturation": "scale", "near_cost": 0.3, "near_onset": 0.08}, _FRONT3_REFLEX),
+    # late collisions at board ends: the stall penalty (the wheels report a push that makes no
+    # way) and a forward behaviour that saturates the wheels less (2 for appendix D's 2.5)
+    "default_stall": (_SWITCH, {"stall": 1.0}, {}),
+    "default_fwd2": (_SWITCH, {}, {"selection": {
+        "behaviours": [[2.0, 2.0], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
+    "default_fwd15": (_SWITCH, {}, {"selection": {
+        "behaviours": [[1.5, 1.5], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
+    "default_fwd2_keep_turn": (_SWITCH, {"saturation": "scale"}, {"selection": {
+        "behaviours": [[2.0, 2.0], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
+    # slowing before contact (task near_slow from near_onset 0.03, about 8 cm): the forward
+    # part of the wheels scaled down by up to 0.8 / a half as the nearest region ahead (or the
+    # front alone) closes in, the turn kept; with the kept turn, it is the default since
+    "default_slow08": (_SWITCH, {"near_slow": 0.8, "near_onset": 0.03}, {}),
+    "default_keep_slow05": (_SWITCH, {
+        "near_slow": 0.5, "near_onset": 0.03, "saturation": "scale"}, {}),
+    "default_keep_slow08_front": (_SWITCH, {
+        "near_slow": 0.8, "near_onset": 0.03, "saturation": "scale",
+        "near_slow_regions": "front"}, {}),
+    "default_keep_slow05_front": (_SWITCH, {
+        "near_slow": 0.5, "near_onset": 0.03, "saturation": "scale",
+        "near_slow_regions": "front"}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

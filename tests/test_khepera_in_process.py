@@ -5,6 +5,7 @@ of learning steps and the same learned state."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import subprocess
@@ -177,7 +178,8 @@ def test_the_loop_takes_a_start_pose_a_contact_model_and_a_frozen_policy(
     w, v, steps = learned.w.copy(), learned.v.copy(), learned.steps
     frozen = KheperaInProcess("arena", seed=4, start=start, learner=learned, learning=False)
     cycles = frozen.run(200)
-    assert math.dist(cycles[0].pose[:2], cycles[-1].pose[:2]) > 0.05  # it drives
+    travelled = sum(math.dist(a.pose[:2], b.pose[:2]) for a, b in itertools.pairwise(cycles))
+    assert travelled > 0.2  # it drives (0.57 m in these 10 s)
     assert learned.steps == steps
     np.testing.assert_array_equal(learned.w, w)
     np.testing.assert_array_equal(learned.v, v)

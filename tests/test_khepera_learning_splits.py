@@ -94,11 +94,17 @@ def test_every_named_variant_is_a_valid_and_distinct_task() -> None:
         key = (repr(tf.learner.to_dict()), repr(tf.settings))
         assert key not in seen, f"{name} is the same task as {seen.get(key)}"
         seen[key] = name
-    # the default ships the handedness switch; the variants measured before it keep it off,
-    # so that their figures stay reproducible; the flip variants name theirs
-    assert bench.variant_task_file("default").settings.loop_flip > 0.0
+    # the default ships the handedness switch and the slowed approach; the variants measured
+    # before them keep them off, so that their figures stay reproducible; the flip variants
+    # name theirs
+    default = bench.variant_task_file("default").settings
+    assert default.loop_flip > 0.0 and default.near_slow > 0.0 and default.saturation == "scale"
+    switch = bench.variant_task_file("switch").settings
+    assert switch == dataclasses.replace(default, near_slow=0.0, saturation="clip")
     assert bench.variant_task_file("circling").settings == dataclasses.replace(
-        bench.variant_task_file("default").settings, loop_flip=0.0)
+        switch, loop_flip=0.0)
+    assert bench.variant_task_file("default_keep_turn").settings == dataclasses.replace(
+        switch, saturation="scale")
     assert bench.variant_task_file("front3").settings.loop_flip == 0.0
     flip = bench.variant_task_file("default_flip").settings
     assert (flip.loop_flip, flip.loop_window) == (1.0, 20.0)

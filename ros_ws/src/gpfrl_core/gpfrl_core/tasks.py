@@ -134,8 +134,20 @@ class KheperaTaskConfig:
     #: (at the threshold the collision's -1 takes over), so that closing in on an obstacle is
     #: taught before touching it, also where a sparse world never lets it collide. 0: off.
     near_cost: float = 0.0
-    #: Where the graded cost starts (with near_cost, in [0, threshold)).
+    #: Where the graded cost and the slowing before contact start (with near_cost or
+    #: near_slow, in [0, threshold)).
     near_onset: float = 0.08
+    #: Slowing before contact (declared prior knowledge, the task's: a frozen table slows
+    #: too): eq. 6.7's forward part, the mean of the two wheels when it drives forward, is
+    #: scaled by 1 - near_slow x ramp before the wheels are held to the maximum, ramp
+    #: (x - near_onset) / (threshold - near_onset) in [0, 1] of the nearest of the regions
+    #: named by near_slow_regions; the turn, half their difference, is kept, so that the robot
+    #: closes in more slowly and turns more sharply on what is ahead. 0: off (the
+    #: dissertation's).
+    near_slow: float = 0.0
+    #: The regions whose reading slows the robot: ahead, those within 90 degrees of forward;
+    #: front, the region nearest ahead alone (a wall passed at 45 degrees does not slow it).
+    near_slow_regions: str = field(default="ahead", metadata=choices("ahead", "front"))
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides; ahead: per_region, and the agent of the region
     #: nearest ahead also gets -ahead_weight when a region ahead of the robot (within 90
@@ -270,7 +282,10 @@ class KheperaTaskConfig:
                               f"got {list(self.half_widths_deg)}")  # fmt: skip
         if not (math.isfinite(self.near_cost) and self.near_cost >= 0.0):
             raise ConfigError(f"{path}.near_cost: must be finite and >= 0, got {self.near_cost}")
-        if self.near_cost > 0.0 and not 0.0 <= self.near_onset < self.threshold:
+        if not 0.0 <= self.near_slow <= 1.0:
+            raise ConfigError(f"{path}.near_slow: must be in [0, 1], got {self.near_slow}")
+        if (self.near_cost > 0.0 or self.near_slow > 0.0) and not (
+                0.0 <= self.near_onset < self.threshold):
             raise ConfigError(f"{path}.near_onset: must be in [0, threshold {self.threshold:g}), "
                               f"got {self.near_onset}")  # fmt: skip
         if not 0.0 <= self.ahead_weight <= 1.0:
@@ -341,6 +356,10 @@ class KheperaAvoidance:
         self._right = int(np.argmin(np.sin(to)))
         self._turn = 0.0  # the circling term's average turn
         self._last_wheels = np.zeros(2)
+        # near_slow: the regions that slow the robot, and the nearest one's last reading
+        self._slow_by = (np.flatnonzero(self._ahead) if cfg.near_slow_regions == "ahead"
+                         else np.array([self._front]))  # fmt: skip
+        self._nearest_ahead = 0.0
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
         self._held: NDArray[np.float64] | None = None
@@ -482,11 +501,13 @@ class KheperaAvoidance:
         return wheels[::-1] if self.mirrored else wheels
 
     def wheel_speeds(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Eq. 6.7: [left, right] in m/s from the learner's output, limited to the maximum (each
-        wheel clipped, or both scaled with ``saturation: scale``) and to the robot's limit (the
-        turn kept)."""
+        """Eq. 6.7: [left, right] in m/s from the learner's output, its forward part slowed near
+        what is ahead (``near_slow``), limited to the maximum (each wheel clipped, or both
+        scaled with ``saturation: scale``) and to the robot's limit (the turn kept)."""
         vmax = self.cfg.max_wheel_speed
         wheels = np.asarray(u, dtype=np.float64) * vmax / self.cfg.output_scale
+        if self.cfg.near_slow > 0.0:
+            wheels = self._slowed(wheels)
         wheels = _scaled(wheels, vmax) if self._scale else np.clip(wheels, -vmax, vmax)
         if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
@@ -494,6 +515,17 @@ class KheperaAvoidance:
             wheels = _scaled(wheels, self.cfg.robot_limit)
         self._last_wheels = wheels
         return wheels
+
+    def _slowed(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``near_slow``: the forward part of ``wheels`` scaled down as the nearest of
+        ``near_slow_regions`` closes from near_onset to the threshold, the turn kept."""
+        forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
+        if forward <= 0.0:
+            return wheels
+        onset = self.cfg.near_onset
+        ramp = min(max((self._nearest_ahead - onset) / (self.cfg.threshold - onset), 0.0), 1.0)
+        forward *= 1.0 - self.cfg.near_slow * ramp
+        return np.array([forward - turn, forward + turn])
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
     def observe(self, observation: KheperaObservation) -> NDArray[np.float64]:
@@ -519,6 +551,8 @@ class KheperaAvoidance:
         if self.cfg.hold > 0.0:
             x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
             self._held = x
+        if self.cfg.near_slow > 0.0:
+            self._nearest_ahead = float(x[self._slow_by].max())
         if self.cfg.circling > 0.0 or self.cfg.turn_input:
             # T, the exponential average of the signed turn (right - left) / (2 max)
             left, right = self._term_wheels()

@@ -19,7 +19,13 @@
 #   two full turns one way within 40 s (the reported wheel speeds' heading) the task mirrors
 #   left and right for the learner until the next such loop, so that a table circling a
 #   pocket with the obstacles on one side follows them on the other and takes the gap it kept
-#   passing (docs/gpfrl.md, "A reactive table circles a pocket with one hand").
+#   passing (docs/gpfrl.md, "A reactive table circles a pocket with one hand");
+# - saturation: scale, near_slow: 0.8 from near_onset: 0.03 -- the slowed approach: eq. 6.7's
+#   wheels held to the maximum by one factor (the turn a table asks for kept; appendix D clips
+#   each wheel), and their forward part scaled down to a fifth as the nearest region ahead
+#   closes from 0.03 (about 8 cm) to the threshold, declared prior knowledge, so that the
+#   table's first reaction to a weak reading moves the wheels (docs/gpfrl.md, "Full speed into
+#   what one sensor barely sees").
 # tasks/khepera_printed.yaml is appendix D as printed.
 task: khepera_avoidance
 learner: khepera_reflex
@@ -33,5 +39,8 @@ settings:
   circling: 4.0                # - 4 x |averaged turn| for the agent of the side turned to
   loop_flip: 2.0               # full turns one way that switch the learner's left and right
   loop_window: 40.0            # s, the window of those turns
+  saturation: scale            # eq. 6.7's wheels scaled to the maximum (appendix D: clip)
+  near_slow: 0.8               # forward part x (1 - 0.8 ramp), ramp 0 -> 1 as the nearest
+  near_onset: 0.03             #   region ahead reads from 0.03 to the threshold
   max_wheel_speed: 0.0833      # m/s: appendix D's 12000 firmware units
   output_scale: 12000.0        # appendix D's gain: wheels = u / 12000 * max_wheel_speed

@@ -180,6 +180,42 @@ def test_near_cost_charges_each_region_s_agent_as_its_region_closes_in() -> None
         dataclasses.replace(cfg, near_cost=-1.0).check("settings", 4)
 
 
+def test_near_slow_scales_the_forward_part_as_what_is_ahead_closes_in() -> None:
+    # front, a side region at 60 degrees and the back, each seeing its own sensor only
+    cfg = KheperaTaskConfig(headings_deg=(0.0, 60.0, 180.0), regions_deg=(0.0, 60.0, 180.0),
+                            clustering="max", half_width_deg=30.0, near_slow=0.8,
+                            near_onset=0.05, threshold=0.15, max_wheel_speed=0.1,
+                            output_scale=1.0)  # fmt: skip
+    task = KheperaAvoidance(cfg)
+    task.observe(KheperaObservation([0.04, 0.0, 0.0]))  # below the onset: the command as it is
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.05, 0.07])
+    task.observe(KheperaObservation([0.10, 0.0, 0.0]))  # halfway: forward 0.06 x 0.6, turn kept
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.026, 0.046])
+    task.observe(KheperaObservation([0.30, 0.0, 0.0]))  # past the threshold: forward x 0.2
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.002, 0.022])
+    np.testing.assert_allclose(task.wheel_speeds([-0.5, -0.5]), [-0.05, -0.05])  # backing away
+    task.observe(KheperaObservation([0.0, 0.0, 0.30]))  # what is behind does not slow it
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.05, 0.07])
+    task.observe(KheperaObservation([0.0, 0.30, 0.0]))  # a region ahead to the side does
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.002, 0.022])
+    front = KheperaAvoidance(dataclasses.replace(cfg, near_slow_regions="front"))
+    front.observe(KheperaObservation([0.0, 0.30, 0.0]))  # ... unless only the front slows it
+    np.testing.assert_allclose(front.wheel_speeds([0.5, 0.7]), [0.05, 0.07])
+    front.observe(KheperaObservation([0.10, 0.0, 0.0]))
+    np.testing.assert_allclose(front.wheel_speeds([0.5, 0.7]), [0.026, 0.046])
+    off = KheperaAvoidance(dataclasses.replace(cfg, near_slow=0.0))
+    off.observe(KheperaObservation([0.30, 0.0, 0.0]))
+    np.testing.assert_allclose(off.wheel_speeds([0.5, 0.7]), [0.05, 0.07])
+    for bad, match in (({"near_slow": 1.5}, "near_slow"), ({"near_onset": 0.15}, "near_onset")):
+        with pytest.raises(Exception, match=match):
+            dataclasses.replace(cfg, **bad).check("settings", 3)
+    from gpfrl_core.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"settings\.near_slow_regions: 'sides' is not one of"):
+        load_task_file({"task": "khepera_avoidance", "learner": "khepera_reflex",
+                        "settings": {"near_slow_regions": "sides"}})  # fmt: skip
+
+
 def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
     cfg = KheperaTaskConfig(progress=0.2, progress_clear=0.15, max_wheel_speed=0.1,
                             output_scale=1.0, progress_from="commanded")  # fmt: skip
