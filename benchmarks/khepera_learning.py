@@ -185,6 +185,19 @@ def _front3_stop(weight: float) -> dict[str, Any]:
     return {"inputs": _FRONT3, "actor": {"prior": prior}}
 
 
+def _forward(a: float) -> dict[str, Any]:
+    """The default's selection with forward's behaviour ``a`` for both wheels (appendix D:
+    2.5), the other behaviours its own."""
+    behaviours = _DEFAULT_LEARNER["selection"]["behaviours"]
+    return {"selection": {"behaviours": [[a, a], *behaviours[1:]]}}
+
+
+def _keep_slow(near_slow: float, regions: str = "ahead") -> dict[str, Any]:
+    """The slowed approach with the kept turn: ``near_slow`` from 0.03 over ``regions``."""
+    return {"near_slow": near_slow, "near_onset": 0.03, "saturation": "scale",
+            "near_slow_regions": regions}  # fmt: skip
+
+
 _EXPLORE03 = {"width": "predicted_failure", "sigma0": 0.3, "baseline": 0.05}
 #: Variants measured on the tuning split while the default was chosen and not adopted (the
 #: tuning log of benchmarks/khepera_learning.md); ``--variants`` takes them, they are not run
@@ -395,24 +408,16 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # late collisions at board ends: the stall penalty (the wheels report a push that makes no
     # way) and a forward behaviour that saturates the wheels less (2 for appendix D's 2.5)
     "default_stall": (_SWITCH, {"stall": 1.0}, {}),
-    "default_fwd2": (_SWITCH, {}, {"selection": {
-        "behaviours": [[2.0, 2.0], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
-    "default_fwd15": (_SWITCH, {}, {"selection": {
-        "behaviours": [[1.5, 1.5], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
-    "default_fwd2_keep_turn": (_SWITCH, {"saturation": "scale"}, {"selection": {
-        "behaviours": [[2.0, 2.0], [-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0]]}}),
+    "default_fwd2": (_SWITCH, {}, _forward(2.0)),
+    "default_fwd15": (_SWITCH, {}, _forward(1.5)),
+    "default_fwd2_keep_turn": (_SWITCH, {"saturation": "scale"}, _forward(2.0)),
     # slowing before contact (task near_slow from near_onset 0.03, about 8 cm): the forward
     # part of the wheels scaled down by up to 0.8 / a half as the nearest region ahead (or the
     # front alone) closes in, the turn kept; with the kept turn, it is the default since
     "default_slow08": (_SWITCH, {"near_slow": 0.8, "near_onset": 0.03}, {}),
-    "default_keep_slow05": (_SWITCH, {
-        "near_slow": 0.5, "near_onset": 0.03, "saturation": "scale"}, {}),
-    "default_keep_slow08_front": (_SWITCH, {
-        "near_slow": 0.8, "near_onset": 0.03, "saturation": "scale",
-        "near_slow_regions": "front"}, {}),
-    "default_keep_slow05_front": (_SWITCH, {
-        "near_slow": 0.5, "near_onset": 0.03, "saturation": "scale",
-        "near_slow_regions": "front"}, {}),
+    "default_keep_slow05": (_SWITCH, _keep_slow(0.5), {}),
+    "default_keep_slow08_front": (_SWITCH, _keep_slow(0.8, "front"), {}),
+    "default_keep_slow05_front": (_SWITCH, _keep_slow(0.5, "front"), {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

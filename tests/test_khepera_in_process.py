@@ -179,7 +179,7 @@ def test_the_loop_takes_a_start_pose_a_contact_model_and_a_frozen_policy(
     frozen = KheperaInProcess("arena", seed=4, start=start, learner=learned, learning=False)
     cycles = frozen.run(200)
     travelled = sum(math.dist(a.pose[:2], b.pose[:2]) for a, b in itertools.pairwise(cycles))
-    assert travelled > 0.2  # it drives (0.57 m in these 10 s)
+    assert travelled > 0.2  # it drives (along a path: a loop may end near its start)
     assert learned.steps == steps
     np.testing.assert_array_equal(learned.w, w)
     np.testing.assert_array_equal(learned.v, v)

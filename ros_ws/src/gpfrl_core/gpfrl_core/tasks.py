@@ -356,10 +356,10 @@ class KheperaAvoidance:
         self._right = int(np.argmin(np.sin(to)))
         self._turn = 0.0  # the circling term's average turn
         self._last_wheels = np.zeros(2)
-        # near_slow: the regions that slow the robot, and the nearest one's last reading
+        # near_slow: the regions that slow the robot, and the last reading's factor
         self._slow_by = (np.flatnonzero(self._ahead) if cfg.near_slow_regions == "ahead"
                          else np.array([self._front]))  # fmt: skip
-        self._nearest_ahead = 0.0
+        self._slow_factor = 1.0
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
         self._held: NDArray[np.float64] | None = None
@@ -455,9 +455,7 @@ class KheperaAvoidance:
         if self.cfg.reward == "ahead" and np.any(hit[self._ahead]):
             r[self._front] = min(r[self._front], -self.cfg.ahead_weight)
         if self.cfg.near_cost > 0.0:
-            onset = self.cfg.near_onset
-            ramp = np.clip((regions - onset) / (self.cfg.threshold - onset), 0.0, 1.0)
-            r -= self.cfg.near_cost * np.where(hit, 0.0, ramp)
+            r -= self.cfg.near_cost * np.where(hit, 0.0, self._near_ramp(regions))
         vmax = self.cfg.max_wheel_speed
         left, right = self._term_wheels()
         bonus = self.cfg.progress * (left + right) / (2.0 * vmax)
@@ -516,15 +514,19 @@ class KheperaAvoidance:
         self._last_wheels = wheels
         return wheels
 
+    def _near_ramp(self, x: NDArray[np.float64] | float) -> NDArray[np.float64]:
+        """0 -> 1 as a region reads from near_onset to the threshold: the graded cost's
+        (``near_cost``) and the slowing's (``near_slow``)."""
+        onset = self.cfg.near_onset  # minimum and maximum: cheaper than np.clip on one value
+        return np.minimum(np.maximum((x - onset) / (self.cfg.threshold - onset), 0.0), 1.0)
+
     def _slowed(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``near_slow``: the forward part of ``wheels`` scaled down as the nearest of
-        ``near_slow_regions`` closes from near_onset to the threshold, the turn kept."""
+        """``near_slow``: the forward part of ``wheels`` times the last reading's factor, the
+        turn kept."""
         forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
         if forward <= 0.0:
             return wheels
-        onset = self.cfg.near_onset
-        ramp = min(max((self._nearest_ahead - onset) / (self.cfg.threshold - onset), 0.0), 1.0)
-        forward *= 1.0 - self.cfg.near_slow * ramp
+        forward *= self._slow_factor
         return np.array([forward - turn, forward + turn])
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
@@ -551,8 +553,9 @@ class KheperaAvoidance:
         if self.cfg.hold > 0.0:
             x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
             self._held = x
-        if self.cfg.near_slow > 0.0:
-            self._nearest_ahead = float(x[self._slow_by].max())
+        if self.cfg.near_slow > 0.0:  # the nearest of near_slow_regions sets the factor
+            ramp = float(self._near_ramp(x[self._slow_by].max()))
+            self._slow_factor = 1.0 - self.cfg.near_slow * ramp
         if self.cfg.circling > 0.0 or self.cfg.turn_input:
             # T, the exponential average of the signed turn (right - left) / (2 max)
             left, right = self._term_wheels()
