@@ -418,6 +418,15 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_keep_slow05": (_SWITCH, _keep_slow(0.5), {}),
     "default_keep_slow08_front": (_SWITCH, _keep_slow(0.8, "front"), {}),
     "default_keep_slow05_front": (_SWITCH, _keep_slow(0.5, "front"), {}),
+    # frozen tables circling where nothing is near: the rule "everything far" with one turning
+    # agent collapsed; the declared symmetry only within the rules that are their own image
+    "default_mirror_sym": ("khepera_avoidance", {}, {
+        "mirror": _MIRROR, "mirror_rules": "symmetric"}),
+    # the same loops held off at the command: in free space (every region ahead below 0.03,
+    # or 0.01) the robot turns on a radius of at least 0.3 / 0.5 m (task free_radius)
+    "default_free03": ("khepera_avoidance", {"free_radius": 0.3}, {}),
+    "default_free05": ("khepera_avoidance", {"free_radius": 0.5}, {}),
+    "default_free03_clear01": ("khepera_avoidance", {"free_radius": 0.3, "free_clear": 0.01}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

@@ -292,6 +292,10 @@ class LearnerConfig:
     #: with the paired inputs' functions swapped, the agent swapped): every step teaches both.
     #: Weights held by a fixed prior, and their images, are not tied. Empty: none.
     mirror: tuple[tuple[str, str], ...] = ()
+    #: Which rules ``mirror`` ties: ``all``, each rule to its image; ``symmetric``, only within
+    #: the rules that are their own image (paired inputs on the same function: nothing near on
+    #: either side, or near on both), where a symmetric robot has no reason to prefer a side.
+    mirror_rules: str = field(default="all", metadata=choices("all", "symmetric"))
 
     def __post_init__(self) -> None:
         if not self.inputs:

@@ -278,8 +278,9 @@ def mirror_partners(cfg: LearnerConfig,
                     untied: NDArray[np.float64] | None = None) -> NDArray[np.int64]:  # fmt: skip
     """Each weight's image under the declared ``mirror`` (flat index ``j * K + k`` of the rule
     with the paired inputs' functions swapped and the agent swapped; -1 where a weight is its
-    own image, and for the weights nonzero in ``untied`` (J, K) and their images), or an empty
-    array without ``mirror``."""
+    own image, and for the weights nonzero in ``untied`` (J, K) and their images; with
+    ``mirror_rules: symmetric`` also where the rule's image is another rule), or an empty array
+    without ``mirror``."""
     if not cfg.mirror:
         return np.zeros(0, dtype=np.int64)
     names = [inp.name for inp in cfg.inputs]
@@ -299,6 +300,8 @@ def mirror_partners(cfg: LearnerConfig,
         for i, m in enumerate(row):
             image[swap_input[i]] = m
         jm = row_of[tuple(image)]
+        if jm != j and cfg.mirror_rules == "symmetric":
+            continue
         for k in range(K):
             if (jm, swap_agent[k]) != (j, k):
                 partner[j * K + k] = jm * K + swap_agent[k]

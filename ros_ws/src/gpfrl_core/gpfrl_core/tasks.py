@@ -148,6 +148,17 @@ class KheperaTaskConfig:
     #: The regions whose reading slows the robot: ahead, those within 90 degrees of forward;
     #: front, the region nearest ahead alone (a wall passed at 45 degrees does not slow it).
     near_slow_regions: str = field(default="ahead", metadata=choices("ahead", "front"))
+    #: The widest turn in free space (declared prior knowledge, the task's: a frozen table
+    #: keeps it too): while every region ahead reads below free_clear, the turn of eq. 6.7's
+    #: wheels (half their difference) is held to at most (WHEEL_BASE / 2) / free_radius times
+    #: their forward part (the mean, taken as a magnitude), so that the robot curves on a
+    #: radius of free_radius metres or more where nothing calls for a turn. A table that
+    #: favours one side where everything is far curves there instead of spinning on the spot.
+    #: 0: off (the dissertation's).
+    free_radius: float = 0.0
+    #: The reading below which a region ahead counts as clear for free_radius (0.03: about
+    #: 8 cm from a white obstacle; 0.01: about 12 cm), in (0, threshold).
+    free_clear: float = 0.03
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides; ahead: per_region, and the agent of the region
     #: nearest ahead also gets -ahead_weight when a region ahead of the robot (within 90
@@ -284,6 +295,12 @@ class KheperaTaskConfig:
             raise ConfigError(f"{path}.near_cost: must be finite and >= 0, got {self.near_cost}")
         if not 0.0 <= self.near_slow <= 1.0:
             raise ConfigError(f"{path}.near_slow: must be in [0, 1], got {self.near_slow}")
+        if not (math.isfinite(self.free_radius) and self.free_radius >= 0.0):
+            raise ConfigError(f"{path}.free_radius: must be finite and >= 0 (m), "
+                              f"got {self.free_radius}")  # fmt: skip
+        if self.free_radius > 0.0 and not 0.0 < self.free_clear < self.threshold:
+            raise ConfigError(f"{path}.free_clear: must be in (0, threshold {self.threshold:g}), "
+                              f"got {self.free_clear}")  # fmt: skip
         if (self.near_cost > 0.0 or self.near_slow > 0.0) and not (
                 0.0 <= self.near_onset < self.threshold):
             raise ConfigError(f"{path}.near_onset: must be in [0, threshold {self.threshold:g}), "
@@ -360,6 +377,9 @@ class KheperaAvoidance:
         self._slow_by = (np.flatnonzero(self._ahead) if cfg.near_slow_regions == "ahead"
                          else np.array([self._front]))  # fmt: skip
         self._slow_factor = 1.0
+        # free_radius: the turn's limit per unit of forward part, and whether it applies now
+        self._free_turn = 0.5 * WHEEL_BASE / cfg.free_radius if cfg.free_radius > 0.0 else 0.0
+        self._free = False
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
         self._held: NDArray[np.float64] | None = None
@@ -506,6 +526,8 @@ class KheperaAvoidance:
         wheels = np.asarray(u, dtype=np.float64) * vmax / self.cfg.output_scale
         if self.cfg.near_slow > 0.0:
             wheels = self._slowed(wheels)
+        if self._free:
+            wheels = self._widened(wheels)
         wheels = _scaled(wheels, vmax) if self._scale else np.clip(wheels, -vmax, vmax)
         if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
@@ -527,6 +549,16 @@ class KheperaAvoidance:
         if forward <= 0.0:
             return wheels
         forward *= self._slow_factor
+        return np.array([forward - turn, forward + turn])
+
+    def _widened(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``free_radius``: the turn of ``wheels`` held to the free-space limit times their
+        forward part, the forward part kept."""
+        forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
+        limit = self._free_turn * abs(forward)
+        if abs(turn) <= limit:
+            return wheels
+        turn = math.copysign(limit, turn)
         return np.array([forward - turn, forward + turn])
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
@@ -556,6 +588,8 @@ class KheperaAvoidance:
         if self.cfg.near_slow > 0.0:  # the nearest of near_slow_regions sets the factor
             ramp = float(self._near_ramp(x[self._slow_by].max()))
             self._slow_factor = 1.0 - self.cfg.near_slow * ramp
+        if self._free_turn > 0.0:  # free space: nothing ahead reads from free_clear
+            self._free = bool(x[self._ahead].max() < self.cfg.free_clear)
         if self.cfg.circling > 0.0 or self.cfg.turn_input:
             # T, the exponential average of the signed turn (right - left) / (2 max)
             left, right = self._term_wheels()

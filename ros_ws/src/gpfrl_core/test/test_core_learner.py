@@ -639,6 +639,33 @@ def test_a_mirrored_learner_learns_each_state_s_image_too() -> None:
         LearnerConfig.from_dict(uneven)
 
 
+def test_mirror_rules_symmetric_ties_only_within_the_rules_that_are_their_own_image() -> None:
+    """``mirror_rules: symmetric``: where the robot sees the same on both sides (front_left
+    and front_right on one function) its two turns learn as one; a rule that sees one side
+    near learns apart from its image."""
+    reflex = load_config(LEARNERS / "khepera_reflex.yaml").to_dict()
+    pair = [["front_left", "front_right"], ["turn_left", "turn_right"]]
+    cfg = {**reflex, "actor": {**reflex["actor"], "prior": []}, "mirror": pair,
+           "mirror_rules": "symmetric"}  # fmt: skip
+    learner = GPFRL(cfg)
+    learner.reset(np.zeros(4))
+    rng = np.random.default_rng(4)
+    for _ in range(200):  # obstacles on the left only; turning left collides, right pays
+        x = np.array([0.0, 0.0, rng.uniform(0.0, 0.3), 0.0])
+        learner.step(x, [0.1, 0.0, -1.0 if x[2] > 0.15 else 0.1, 0.1])
+    w = learner.w  # rule j = 8 front + 4 back + 2 front_left + front_right (0: far, 1: near)
+    assert w[0, 2] == w[0, 3] != 0.0  # nothing near: the two turns learned alike
+    assert w[2, 2] != w[1, 3]  # near ahead-left, and its image ahead-right: apart
+    left = np.array([0.0, 0.0, 0.25, 0.0])
+    u_left, u_right = learner.exploit(left), learner.exploit(left[[0, 1, 3, 2]])
+    assert u_left[1] < u_left[0]  # learned: turn away from the left
+    assert not np.allclose(u_right, u_left[::-1])  # its image, one side near, learned apart
+    partners = learner.params.mirror_w.reshape(learner.w.shape)
+    assert (partners >= 0).sum() == 16  # 8 rules of 16 symmetric, two turning agents each
+    with pytest.raises(ConfigError, match="mirror_rules: 'images' is not one of all, symmetric"):
+        LearnerConfig.from_dict({**cfg, "mirror_rules": "images"})
+
+
 def test_the_exploration_scale_widens_or_narrows_each_agent_s_noise() -> None:
     cfg = load_config(LEARNERS / "khepera_reflex.yaml").to_dict()
     cfg["exploration"] = {"width": "constant", "sigma0": 0.2}

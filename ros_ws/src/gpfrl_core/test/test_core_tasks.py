@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -180,12 +181,15 @@ def test_near_cost_charges_each_region_s_agent_as_its_region_closes_in() -> None
         dataclasses.replace(cfg, near_cost=-1.0).check("settings", 4)
 
 
+#: Front, a side region at 60 degrees and the back, each seeing its own sensor only; wheels
+#: in m/s straight from the learner's output, at most 0.1.
+_THREE_REGIONS: dict[str, Any] = {
+    "headings_deg": (0.0, 60.0, 180.0), "regions_deg": (0.0, 60.0, 180.0), "clustering": "max",
+    "half_width_deg": 30.0, "threshold": 0.15, "max_wheel_speed": 0.1, "output_scale": 1.0}
+
+
 def test_near_slow_scales_the_forward_part_as_what_is_ahead_closes_in() -> None:
-    # front, a side region at 60 degrees and the back, each seeing its own sensor only
-    cfg = KheperaTaskConfig(headings_deg=(0.0, 60.0, 180.0), regions_deg=(0.0, 60.0, 180.0),
-                            clustering="max", half_width_deg=30.0, near_slow=0.8,
-                            near_onset=0.05, threshold=0.15, max_wheel_speed=0.1,
-                            output_scale=1.0)  # fmt: skip
+    cfg = KheperaTaskConfig(**_THREE_REGIONS, near_slow=0.8, near_onset=0.05)
     task = KheperaAvoidance(cfg)
     task.observe(KheperaObservation([0.04, 0.0, 0.0]))  # below the onset: the command as it is
     np.testing.assert_allclose(task.wheel_speeds([0.5, 0.7]), [0.05, 0.07])
@@ -214,6 +218,37 @@ def test_near_slow_scales_the_forward_part_as_what_is_ahead_closes_in() -> None:
     with pytest.raises(ConfigError, match=r"settings\.near_slow_regions: 'sides' is not one of"):
         load_task_file({"task": "khepera_avoidance", "learner": "khepera_reflex",
                         "settings": {"near_slow_regions": "sides"}})  # fmt: skip
+
+
+def test_free_radius_widens_the_turn_only_where_nothing_ahead_is_near() -> None:
+    from khepera3.robot import WHEEL_BASE
+
+    cfg = KheperaTaskConfig(**_THREE_REGIONS, free_radius=0.5, free_clear=0.05)
+    task = KheperaAvoidance(cfg)
+    task.observe(KheperaObservation([0.0, 0.0, 0.0]))  # free: forward 0.05, turn 0.04 -> limit
+    limit = 0.5 * WHEEL_BASE / 0.5 * 0.05
+    left, right = task.wheel_speeds([0.1, 0.9])
+    np.testing.assert_allclose([0.5 * (left + right), 0.5 * (right - left)], [0.05, limit])
+    radius = 0.5 * WHEEL_BASE * (left + right) / (right - left)  # the path's curvature
+    np.testing.assert_allclose(radius, 0.5)
+    left, right = task.wheel_speeds([0.9, 0.1])  # the other way, mirrored
+    np.testing.assert_allclose([0.5 * (left + right), 0.5 * (right - left)], [0.05, -limit])
+    np.testing.assert_allclose(task.wheel_speeds([0.5, 0.51]), [0.05, 0.051])  # within it
+    left, right = task.wheel_speeds([0.5, -0.5])  # a spin on the spot: no forward, no turn
+    np.testing.assert_allclose([left, right], [0.0, 0.0], atol=1e-12)
+    task.observe(KheperaObservation([0.0, 0.0, 0.30]))  # behind only: still free ahead
+    np.testing.assert_allclose(task.wheel_speeds([0.5, -0.5]), [0.0, 0.0], atol=1e-12)
+    task.observe(KheperaObservation([0.0, 0.06, 0.0]))  # a region ahead not clear: kept
+    np.testing.assert_allclose(task.wheel_speeds([0.1, 0.9]), [0.01, 0.09])
+    off = KheperaAvoidance(dataclasses.replace(cfg, free_radius=0.0))
+    off.observe(KheperaObservation([0.0, 0.0, 0.0]))
+    np.testing.assert_allclose(off.wheel_speeds([0.1, 0.9]), [0.01, 0.09])
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(Exception, match="free_radius"):
+            dataclasses.replace(cfg, free_radius=bad).check("settings", 3)
+    for bad in (0.0, 0.2):
+        with pytest.raises(Exception, match="free_clear"):
+            dataclasses.replace(cfg, free_clear=bad).check("settings", 3)
 
 
 def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
