@@ -427,6 +427,10 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     "default_free03": ("khepera_avoidance", {"free_radius": 0.3}, {}),
     "default_free05": ("khepera_avoidance", {"free_radius": 0.5}, {}),
     "default_free03_clear01": ("khepera_avoidance", {"free_radius": 0.3, "free_clear": 0.01}, {}),
+    # late collisions with board ends seen from afar and lost between the cones near contact
+    # (benchmarks.khepera_contacts): a longer peak hold of the regions
+    "default_hold095": ("khepera_avoidance", {"hold": 0.95}, {}),
+    "default_hold093": ("khepera_avoidance", {"hold": 0.93}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

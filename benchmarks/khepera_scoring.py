@@ -155,6 +155,8 @@ class RunScore:
     fell_3x: bool
     no_late_collision: bool
     collision_points: list[tuple[float, float]] = field(default_factory=list)
+    #: Where each collision began: time (s from the run's start), x, y (m), heading (degrees).
+    collision_poses: list[tuple[float, float, float, float]] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -180,6 +182,8 @@ class RunScore:
             "minute_scraping_s": [round(m.scraping_s, 2) for m in self.minutes],
             "modes": self.modes(),
             "collision_points": [[round(x, 3), round(y, 3)] for x, y in self.collision_points],
+            "collision_poses": [[round(t, 2), round(x, 4), round(y, 4), round(h, 1)]
+                                for t, x, y, h in self.collision_poses],
         }  # fmt: skip
 
 
@@ -234,6 +238,8 @@ def score(trace: Trace) -> RunScore:
         fell_3x=fell_3x(collisions[0], collisions[end]),
         no_late_collision=sum(collisions[1:]) == 0,
         collision_points=[(float(trace.x[i]), float(trace.y[i])) for i in began],
+        collision_poses=[((i + 1) * trace.period, float(trace.x[i]), float(trace.y[i]),
+                          math.degrees(float(trace.yaw[i]))) for i in began],
     )  # fmt: skip
 
 

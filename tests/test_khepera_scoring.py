@@ -57,6 +57,14 @@ def test_a_roam_with_early_collisions_only_passes() -> None:
     assert s.last_collision_s == pytest.approx(41.0)
     assert s.passed
     assert len(s.collision_points) == 3
+    # where each began: the time, the place and the heading there (for khepera_contacts)
+    times = [t for t, *_ in s.collision_poses]
+    assert times == pytest.approx([5.0, 20.0, 41.0], abs=0.05)
+    for (t, px, py, heading), (cx, cy) in zip(s.collision_poses, s.collision_points, strict=True):
+        i = round(t / PERIOD) - 1
+        assert (px, py) == (cx, cy) == pytest.approx((x[i], y[i]))
+        assert heading == pytest.approx(math.degrees(yaw[i]))
+    assert s.to_dict()["collision_poses"][0][0] == pytest.approx(5.0, abs=0.05)
 
 
 def test_a_late_collision_fails_the_goal() -> None:

@@ -1,0 +1,92 @@
+"""benchmarks.khepera_contacts: what a collision touches, where on the body, and whether any
+ring sensor's cone holds that point; its refusal of results it cannot trust."""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import pytest
+
+from benchmarks import khepera_contacts as contacts
+from gpfrl_sim.khepera.world import world_from_dict
+from khepera3.robot import BODY_DIAMETER
+
+#: A board 1.5 cm thick and 30 cm long along x, ending at x = 0.15; a pole at (0, 0.5).
+BOARD = {"bounds": [-1.0, -1.0, 1.0, 1.0],
+         "boxes": [{"center": [0.0, 0.0], "size": [0.3, 0.015]}],
+         "cylinders": [{"center": [0.0, 0.5], "radius": 0.02}]}  # fmt: skip
+
+
+def test_the_nearest_obstacle_is_classified_as_a_board_end_a_side_or_a_pole() -> None:
+    world = world_from_dict(BOARD)
+    kind, gap, px, py, (segments, _) = contacts.nearest(world, 0.22, 0.0)  # facing its end
+    assert kind == "board end" and segments.shape == (1, 4)
+    assert gap == pytest.approx(0.07) and (px, py) == pytest.approx((0.15, 0.0))
+    kind, gap, _, py, _ = contacts.nearest(world, 0.0, -0.08)  # beside its long side
+    assert kind == "side" and gap == pytest.approx(0.0725) and py == pytest.approx(-0.0075)
+    kind, gap, px, py, (_, circles) = contacts.nearest(world, 0.0, 0.4)
+    assert kind == "pole" and gap == pytest.approx(0.08) and (px, py) == pytest.approx((0, 0.48))
+    assert circles.shape == (1, 3)
+    kind, _, px, _, _ = contacts.nearest(world, 0.93, 0.0)  # the wall
+    assert kind == "side" and px == pytest.approx(1.0)
+
+
+def test_a_board_end_dead_ahead_is_in_no_cone_and_one_before_a_sensor_is() -> None:
+    world = world_from_dict(BOARD)
+    touching = 0.15 + BODY_DIAMETER / 2.0 + 0.0024  # the body's front on the board's end
+    _, _, _, _, end = contacts.nearest(world, touching, 0.0)
+    assert contacts.cones_meeting((touching, 0.0, 180.0), end) == []  # between the front two
+    # turned by 13.3 degrees, the end lies 1.3 cm before front_left, in the middle of its cone
+    _, _, _, _, end = contacts.nearest(world, 0.23, 0.0)
+    assert contacts.cones_meeting((0.23, 0.0, 166.7), end) == ["front_left"]
+    _, _, _, _, pole = contacts.nearest(world, 0.0, 0.35)  # a pole 10 cm ahead: both see it
+    assert contacts.cones_meeting((0.0, 0.35, 90.0), pole) == ["front_left", "front_right"]
+
+
+def _results(**score: Any) -> dict[str, Any]:
+    run = {"variant": "default", "world": "dead_ends:25", "seed": 25,
+           "score": {"collision_poses": [[12.0, 0.1, 0.2, 90.0], [86.65, -0.1135, 0.2069, 94.7]],
+                     **score}}  # fmt: skip
+    return {"benchmark": "khepera_learning", "runs": [run],
+            "transfer": {"runs": [copy.deepcopy(run)]}}  # fmt: skip
+
+
+def test_collisions_after_the_first_minute_are_read_and_classified() -> None:
+    rows = contacts.collisions(_results(), None, frozen=False, late_only=True)
+    assert [r["t"] for r in rows] == [86.65]
+    assert len(contacts.collisions(_results(), None, frozen=True, late_only=False)) == 2
+    assert contacts.collisions(_results(), ["switch"], frozen=False, late_only=False) == []
+    contacts.classify(rows, contacts.common.Progress("collisions", 1))
+    # tuning seed 25's late collision: a board's end, straight ahead, seen by no sensor there
+    assert rows[0]["kind"] == "board end" and abs(rows[0]["bearing_deg"]) < 10.0
+    assert rows[0]["cones"] == []
+    assert contacts.summary(rows)["default"]["in_no_cone"] == 1
+
+
+@pytest.mark.parametrize("results, message", [
+    ({"benchmark": "other"}, "not a khepera_learning results file"),
+    ({"benchmark": "khepera_learning"}, "no runs"),
+    ({"benchmark": "khepera_learning", "runs": [{"world": "open:1"}]}, "not a run with a score"),
+])  # fmt: skip
+def test_malformed_results_are_refused(results: dict[str, Any], message: str) -> None:
+    with pytest.raises(contacts.ResultsError, match=message):
+        contacts.collisions(results, None, frozen=False, late_only=False)
+
+
+def test_worlds_and_poses_the_tool_cannot_trust_are_refused() -> None:
+    for spec in ("/etc/passwd", "../worlds/arena.yaml", "dead_ends:-1", "maze:3", 7):
+        bad = _results()
+        bad["runs"][0]["world"] = spec
+        with pytest.raises(contacts.ResultsError, match="neither character:seed"):
+            contacts.collisions(bad, None, frozen=False, late_only=False)
+    bad = _results(collision_poses=[[1.0, math.nan, 0.0, 0.0]])
+    with pytest.raises(contacts.ResultsError, match="not 4 finite numbers"):
+        contacts.collisions(bad, None, frozen=False, late_only=False)
+    old = _results()
+    del old["runs"][0]["score"]["collision_poses"]
+    with pytest.raises(contacts.ResultsError, match="written before they were recorded"):
+        contacts.collisions(old, None, frozen=False, late_only=False)
+    with pytest.raises(contacts.ResultsError, match="no transfer runs"):
+        contacts.collisions({"benchmark": "khepera_learning", "runs": []}, None, True, False)
