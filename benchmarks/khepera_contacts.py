@@ -64,7 +64,8 @@ def _world_spec(spec: Any) -> str:
 
 def collisions(results: Any, variants: list[str] | None, frozen: bool,
                late_only: bool) -> list[dict[str, Any]]:  # fmt: skip
-    """The collisions to classify: variant, world, seed, time, pose (x, y, heading deg)."""
+    """The collisions to classify: variant, the run (its index among the results' runs),
+    world, seed, the frozen table's file (frozen runs), time, pose (x, y, heading deg)."""
     if not isinstance(results, dict) or results.get("benchmark") != "khepera_learning":
         raise ResultsError("not a khepera_learning results file")
     runs = (results.get("transfer") or {}).get("runs") if frozen else results.get("runs")
@@ -89,8 +90,9 @@ def collisions(results: Any, variants: list[str] | None, frozen: bool,
             t, x, y, heading = (float(v) for v in pose)
             if late_only and t <= 60.0:
                 continue
-            out.append({"variant": str(run.get("variant")), "world": spec,
-                        "seed": run.get("seed"), "t": t, "pose": [x, y, heading]})  # fmt: skip
+            out.append({"variant": str(run.get("variant")), "run": n, "world": spec,
+                        "seed": run.get("seed"), "policy": str(run.get("policy") or ""),
+                        "t": t, "pose": [x, y, heading]})  # fmt: skip
     return out
 
 
@@ -142,8 +144,9 @@ def classify(rows: list[dict[str, Any]], progress: common.Progress) -> None:
     """Add each collision's kind, bearing and the sensors whose cones meet the obstacle."""
     worlds: dict[str, World] = {}
     for n, row in enumerate(rows):
-        world = worlds.get(row["world"]) or worlds.setdefault(row["world"],
-                                                              resolve_world(row["world"]))
+        world = worlds.get(row["world"])
+        if world is None:
+            world = worlds[row["world"]] = resolve_world(row["world"])
         x, y, heading = row["pose"]
         kind, d, px, py, element = nearest(world, x, y)
         bearing = math.degrees(math.atan2(py - y, px - x)) - heading
@@ -159,23 +162,26 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for variant in sorted({r["variant"] for r in rows}):
         mine = [r for r in rows if r["variant"] == variant]
+        by_run: dict[int, list[dict[str, Any]]] = {}
+        for r in mine:
+            by_run.setdefault(r["run"], []).append(r)
         out[variant] = {
             "collisions": len(mine),
-            "runs": len({(r["world"], r["seed"]) for r in mine}),
+            "runs": len(by_run),
             "kinds": {k: sum(r["kind"] == k for r in mine) for k in KINDS},
             "in_no_cone": sum(not r["cones"] for r in mine),
-            "runs_in_no_cone": len({(r["world"], r["seed"]) for r in mine if not r["cones"]}),
+            "runs_in_no_cone": sum(any(not r["cones"] for r in run) for run in by_run.values()),
             "ahead_15deg": sum(abs(r["bearing_deg"]) <= 15.0 for r in mine),
-            "by_run": [_run_line(world, [r for r in mine if r["world"] == world])
-                       for world in sorted({r["world"] for r in mine})],
+            "by_run": sorted((_run_line(run) for run in by_run.values()),
+                             key=lambda line: (line["world"], line["policy"])),
         }
     return out
 
 
-def _run_line(world: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
+def _run_line(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """One run's collisions: how many, of which kinds, how many in no cone, the first's time
     and bearing."""
-    return {"world": world, "collisions": len(rows),
+    return {"world": rows[0]["world"], "policy": rows[0]["policy"], "collisions": len(rows),
             "kinds": {k: n for k in KINDS if (n := sum(r["kind"] == k for r in rows))},
             "in_no_cone": sum(not r["cones"] for r in rows),
             "first_s": rows[0]["t"], "first_bearing_deg": rows[0]["bearing_deg"]}
@@ -228,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
               f"runs), touching within 15 deg of the heading {c['ahead_15deg']}")  # fmt: skip
         for run in c["by_run"]:
             kinds = ", ".join(f"{k} {n}" for k, n in run["kinds"].items())
-            print(f"    {run['world']}: {run['collisions']} ({kinds}), in no cone "
+            table = f" (frozen {Path(run['policy']).name})" if run["policy"] else ""
+            print(f"    {run['world']}{table}: {run['collisions']} ({kinds}), in no cone "
                   f"{run['in_no_cone']}; the first at {run['first_s']:.1f} s, "
                   f"{run['first_bearing_deg']:+.0f} deg")  # fmt: skip
     path = common.write_results(args.out, {"benchmark": "khepera_contacts",

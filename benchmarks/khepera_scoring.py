@@ -154,9 +154,13 @@ class RunScore:
     roams: bool
     fell_3x: bool
     no_late_collision: bool
-    collision_points: list[tuple[float, float]] = field(default_factory=list)
     #: Where each collision began: time (s from the run's start), x, y (m), heading (degrees).
     collision_poses: list[tuple[float, float, float, float]] = field(default_factory=list)
+
+    @property
+    def collision_points(self) -> list[tuple[float, float]]:
+        """Where each collision began: x, y (m)."""
+        return [(x, y) for _, x, y, _ in self.collision_poses]
 
     @property
     def passed(self) -> bool:
@@ -237,7 +241,6 @@ def score(trace: Trace) -> RunScore:
         roams=all(mm.mode == "roaming" for mm in minutes),
         fell_3x=fell_3x(collisions[0], collisions[end]),
         no_late_collision=sum(collisions[1:]) == 0,
-        collision_points=[(float(trace.x[i]), float(trace.y[i])) for i in began],
         collision_poses=[((i + 1) * trace.period, float(trace.x[i]), float(trace.y[i]),
                           math.degrees(float(trace.yaw[i]))) for i in began],
     )  # fmt: skip

@@ -1,5 +1,5 @@
-"""benchmarks.khepera_contacts: what a collision touches, where on the body, and whether any
-ring sensor's cone holds that point; its refusal of results it cannot trust."""
+"""benchmarks.khepera_contacts: what a collision touches, where on the body, and which ring
+sensors' cones meet it; its refusal of results it cannot trust."""
 
 from __future__ import annotations
 
@@ -63,6 +63,20 @@ def test_collisions_after_the_first_minute_are_read_and_classified() -> None:
     assert rows[0]["kind"] == "board end" and abs(rows[0]["bearing_deg"]) < 10.0
     assert rows[0]["cones"] == []
     assert contacts.summary(rows)["default"]["in_no_cone"] == 1
+
+
+def test_frozen_runs_in_one_world_count_apart_by_their_tables() -> None:
+    results = _results()
+    second = copy.deepcopy(results["transfer"]["runs"][0])
+    results["transfer"]["runs"][0]["policy"] = "policies/default_open_25.npz"
+    second["policy"] = "policies/default_narrow_25.npz"  # the same world, another table
+    results["transfer"]["runs"].append(second)
+    rows = contacts.collisions(results, None, frozen=True, late_only=True)
+    contacts.classify(rows, contacts.common.Progress("collisions", len(rows)))
+    counts = contacts.summary(rows)["default"]
+    assert counts["collisions"] == 2 and counts["runs"] == 2
+    assert [line["policy"] for line in counts["by_run"]] == [
+        "policies/default_narrow_25.npz", "policies/default_open_25.npz"]
 
 
 @pytest.mark.parametrize("results, message", [

@@ -524,10 +524,8 @@ class KheperaAvoidance:
         scaled with ``saturation: scale``) and to the robot's limit (the turn kept)."""
         vmax = self.cfg.max_wheel_speed
         wheels = np.asarray(u, dtype=np.float64) * vmax / self.cfg.output_scale
-        if self.cfg.near_slow > 0.0:
-            wheels = self._slowed(wheels)
-        if self._free:
-            wheels = self._widened(wheels)
+        if self.cfg.near_slow > 0.0 or self._free:
+            wheels = self._shaped(wheels)
         wheels = _scaled(wheels, vmax) if self._scale else np.clip(wheels, -vmax, vmax)
         if self.mirrored:  # the learner's left is the robot's right
             wheels = wheels[::-1].copy()
@@ -542,24 +540,19 @@ class KheperaAvoidance:
         onset = self.cfg.near_onset  # minimum and maximum: cheaper than np.clip on one value
         return np.minimum(np.maximum((x - onset) / (self.cfg.threshold - onset), 0.0), 1.0)
 
-    def _slowed(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``near_slow``: the forward part of ``wheels`` times the last reading's factor, the
-        turn kept."""
+    def _shaped(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``wheels`` as forward part (their mean) and turn (half their difference):
+        ``near_slow`` scales a forward part that drives forward by the last reading's factor;
+        in free space ``free_radius`` holds the turn to its limit times the forward part."""
         forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
-        if forward <= 0.0:
-            return wheels
-        forward *= self._slow_factor
-        return np.array([forward - turn, forward + turn])
-
-    def _widened(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``free_radius``: the turn of ``wheels`` held to the free-space limit times their
-        forward part, the forward part kept."""
-        forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
-        limit = self._free_turn * abs(forward)
-        if abs(turn) <= limit:
-            return wheels
-        turn = math.copysign(limit, turn)
-        return np.array([forward - turn, forward + turn])
+        shaped = False
+        if self.cfg.near_slow > 0.0 and forward > 0.0:
+            forward *= self._slow_factor
+            shaped = True
+        if self._free and abs(turn) > self._free_turn * abs(forward):
+            turn = math.copysign(self._free_turn * abs(forward), turn)
+            shaped = True
+        return np.array([forward - turn, forward + turn]) if shaped else wheels
 
     # --- the task interface (gpfrl_core.runner.Task) ---------------------------------------
     def observe(self, observation: KheperaObservation) -> NDArray[np.float64]:
