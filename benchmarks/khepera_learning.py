@@ -431,6 +431,31 @@ TRIED: dict[str, tuple[str, dict[str, Any], dict[str, dict[str, Any]]]] = {
     # (benchmarks.khepera_contacts): a longer peak hold of the regions
     "default_hold095": ("khepera_avoidance", {"hold": 0.95}, {}),
     "default_hold093": ("khepera_avoidance", {"hold": 0.93}, {}),
+    # the same late collisions with board ends met along their axis, in the wedge dead ahead
+    # that no ray sees: the heading swung by 4 or 8 degrees either way, one swing per 0.15 m
+    # or 0.1 m of travel (task weave_deg, weave_length)
+    "default_weave4": ("khepera_avoidance", {"weave_deg": 4.0}, {}),
+    "default_weave8": ("khepera_avoidance", {"weave_deg": 8.0}, {}),
+    "default_weave4_10": ("khepera_avoidance", {"weave_deg": 4.0, "weave_length": 0.1}, {}),
+    # the same, fading from near_onset to the threshold of the nearest region ahead
+    "default_weave4_10_fade": ("khepera_avoidance", {
+        "weave_deg": 4.0, "weave_length": 0.1, "weave_fade": True}, {}),
+    "default_weave6_10_fade": ("khepera_avoidance", {
+        "weave_deg": 6.0, "weave_length": 0.1, "weave_fade": True}, {}),
+    # late collisions with what is seen late: a stronger slowing (the forward part down to a
+    # tenth, a twentieth), or one from 0.02 (about 10 cm)
+    "default_slow09": ("khepera_avoidance", {"near_slow": 0.9}, {}),
+    "default_slow095": ("khepera_avoidance", {"near_slow": 0.95}, {}),
+    "default_onset02": ("khepera_avoidance", {"near_onset": 0.02}, {}),
+    # pinned against what reads below the threshold (a board's end at the edge of a cone): the
+    # stall penalty of the front agent when the wheels report less than a quarter of the
+    # command (task stall 1, 0.5), on the slowed approach
+    "default_stall1": ("khepera_avoidance", {"stall": 1.0}, {}),
+    "default_stall05": ("khepera_avoidance", {"stall": 0.5}, {}),
+    # the same pins, and what is seen and driven into: a collision (and the slowing's full
+    # ramp) from a region reading 0.12 or 0.1 instead of 0.15
+    "default_t12": ("khepera_avoidance", {"threshold": 0.12}, {}),
+    "default_t10": ("khepera_avoidance", {"threshold": 0.10}, {}),
 }  # fmt: skip
 #: Seeds of the tuning split (generated worlds and learners), and of the evaluation split.
 TUNE_SEEDS = range(0, 100)

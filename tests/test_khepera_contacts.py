@@ -104,3 +104,19 @@ def test_worlds_and_poses_the_tool_cannot_trust_are_refused() -> None:
         contacts.collisions(old, None, frozen=False, late_only=False)
     with pytest.raises(contacts.ResultsError, match="no transfer runs"):
         contacts.collisions({"benchmark": "khepera_learning", "runs": []}, None, True, False)
+
+
+def test_a_board_end_met_along_its_axis_reads_only_when_the_heading_is_off_it(
+        tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    from benchmarks import khepera_board_end as board_end
+
+    table = board_end.readings(0.015, (0.15, 0.09, 0.075), (0.0, 10.0), seed=0)
+    assert table[:, 0].max() < 0.01  # dead ahead: the walls' floor value, even 1 cm from it
+    assert table[0, 1] < 0.05 < 0.15 < table[1, 1] < table[2, 1]  # 10 degrees off: late
+    assert board_end.main(["--out", str(tmp_path)]) == 0
+    assert (tmp_path / "results.json").is_file() and (tmp_path / "board_end.png").is_file()
+    assert "heading off the axis" in capsys.readouterr().out
+    for bad in ("0", "-0.01", "nan", "0.5"):
+        with pytest.raises(SystemExit):
+            board_end.main(["--thickness", bad, "--out", str(tmp_path)])
+    assert "--thickness: must be in (0, 0.1]" in capsys.readouterr().err

@@ -159,6 +159,20 @@ class KheperaTaskConfig:
     #: The reading below which a region ahead counts as clear for free_radius (0.03: about
     #: 8 cm from a white obstacle; 0.01: about 12 cm), in (0, threshold).
     free_clear: float = 0.03
+    #: The weave (declared prior knowledge, the task's: a frozen table weaves too): while
+    #: eq. 6.7's wheels drive forward, a turn is added that swings the heading by up to
+    #: weave_deg degrees either way of the path the table asks for, one full swing per
+    #: weave_length metres travelled (the turn is proportional to the forward part, so the
+    #: path's shape does not depend on the speed). The two front sensors' cones leave a wedge
+    #: dead ahead that no ray sees; swinging the heading sweeps it, so that a board's end met
+    #: along its axis enters a cone before the body touches it. 0: off (the dissertation's).
+    weave_deg: float = 0.0
+    #: Metres travelled forward per full swing of the weave, > 0.
+    weave_length: float = 0.15
+    #: The weave fades as what is ahead closes in: its turn times 1 - ramp, ramp 0 -> 1 as the
+    #: nearest region ahead reads from near_onset to the threshold (as near_slow's), so that
+    #: it sweeps where nothing is seen and leaves the turn to the table near an obstacle.
+    weave_fade: bool = False
     #: per_region: agent k is rewarded from region k alone (appendix D); shared: every agent
     #: gets -1 when any region collides; ahead: per_region, and the agent of the region
     #: nearest ahead also gets -ahead_weight when a region ahead of the robot (within 90
@@ -298,10 +312,16 @@ class KheperaTaskConfig:
         if not (math.isfinite(self.free_radius) and self.free_radius >= 0.0):
             raise ConfigError(f"{path}.free_radius: must be finite and >= 0 (m), "
                               f"got {self.free_radius}")  # fmt: skip
+        if not (math.isfinite(self.weave_deg) and 0.0 <= self.weave_deg <= 45.0):
+            raise ConfigError(f"{path}.weave_deg: must be in [0, 45] (degrees), "
+                              f"got {self.weave_deg}")  # fmt: skip
+        if not (math.isfinite(self.weave_length) and self.weave_length > 0.0):
+            raise ConfigError(f"{path}.weave_length: must be finite and > 0 (m), "
+                              f"got {self.weave_length}")  # fmt: skip
         if self.free_radius > 0.0 and not 0.0 < self.free_clear < self.threshold:
             raise ConfigError(f"{path}.free_clear: must be in (0, threshold {self.threshold:g}), "
                               f"got {self.free_clear}")  # fmt: skip
-        if (self.near_cost > 0.0 or self.near_slow > 0.0) and not (
+        if (self.near_cost > 0.0 or self.near_slow > 0.0 or self.weave_fade) and not (
                 0.0 <= self.near_onset < self.threshold):
             raise ConfigError(f"{path}.near_onset: must be in [0, threshold {self.threshold:g}), "
                               f"got {self.near_onset}")  # fmt: skip
@@ -380,6 +400,11 @@ class KheperaAvoidance:
         # free_radius: the turn's limit per unit of forward part, and whether it applies now
         self._free_turn = 0.5 * WHEEL_BASE / cfg.free_radius if cfg.free_radius > 0.0 else 0.0
         self._free = False
+        # weave: the turn per unit of forward part at the swing's peak, and the swing's phase
+        self._weave = (math.radians(cfg.weave_deg) * 2.0 * math.pi / cfg.weave_length
+                       * 0.5 * WHEEL_BASE)  # fmt: skip
+        self._weave_phase = 0.0
+        self._weave_factor = 1.0  # 1 - the nearest region ahead's ramp with weave_fade
         self._measured: NDArray[np.float64] | None = None
         self._smoothed: NDArray[np.float64] | None = None
         self._held: NDArray[np.float64] | None = None
@@ -524,7 +549,7 @@ class KheperaAvoidance:
         scaled with ``saturation: scale``) and to the robot's limit (the turn kept)."""
         vmax = self.cfg.max_wheel_speed
         wheels = np.asarray(u, dtype=np.float64) * vmax / self.cfg.output_scale
-        if self.cfg.near_slow > 0.0 or self._free:
+        if self.cfg.near_slow > 0.0 or self._free or self._weave > 0.0:
             wheels = self._shaped(wheels)
         wheels = _scaled(wheels, vmax) if self._scale else np.clip(wheels, -vmax, vmax)
         if self.mirrored:  # the learner's left is the robot's right
@@ -543,11 +568,15 @@ class KheperaAvoidance:
     def _shaped(self, wheels: NDArray[np.float64]) -> NDArray[np.float64]:
         """``wheels`` as forward part (their mean) and turn (half their difference):
         ``near_slow`` scales a forward part that drives forward by the last reading's factor;
+        ``weave_deg`` adds its swing's turn, in proportion to a forward part that drives forward;
         in free space ``free_radius`` holds the turn to its limit times the forward part."""
         forward, turn = 0.5 * (wheels[0] + wheels[1]), 0.5 * (wheels[1] - wheels[0])
         shaped = False
         if self.cfg.near_slow > 0.0 and forward > 0.0:
             forward *= self._slow_factor
+            shaped = True
+        if self._weave > 0.0 and forward > 0.0:  # d(heading)/ds = A (2 pi / length) cos(phase)
+            turn += self._weave * self._weave_factor * math.cos(self._weave_phase) * forward
             shaped = True
         if self._free and abs(turn) > self._free_turn * abs(forward):
             turn = math.copysign(self._free_turn * abs(forward), turn)
@@ -581,6 +610,8 @@ class KheperaAvoidance:
         if self.cfg.near_slow > 0.0:  # the nearest of near_slow_regions sets the factor
             ramp = float(self._near_ramp(x[self._slow_by].max()))
             self._slow_factor = 1.0 - self.cfg.near_slow * ramp
+        if self._weave > 0.0 and self.cfg.weave_fade:
+            self._weave_factor = 1.0 - float(self._near_ramp(x[self._ahead].max()))
         if self._free_turn > 0.0:  # free space: nothing ahead reads from free_clear
             self._free = bool(x[self._ahead].max() < self.cfg.free_clear)
         if self.cfg.circling > 0.0 or self.cfg.turn_input:
@@ -588,8 +619,13 @@ class KheperaAvoidance:
             left, right = self._term_wheels()
             d, vmax = self.cfg.circling_decay, self.cfg.max_wheel_speed
             self._turn = d * self._turn + (1.0 - d) * (right - left) / (2.0 * vmax)
-        if self.cfg.reach > 0.0 or self.cfg.loop_flip > 0.0:
+        if self.cfg.reach > 0.0 or self.cfg.loop_flip > 0.0 or self._weave > 0.0:
             dt = self._advance(observation.stamp)
+            if self._weave > 0.0:  # the swing advances with the forward travel of the wheels
+                left, right = self._robot_wheels()
+                travel = max(0.0, 0.5 * (left + right)) * dt
+                self._weave_phase = (self._weave_phase + 2.0 * math.pi * travel
+                                     / self.cfg.weave_length) % (2.0 * math.pi)  # fmt: skip
             if self.cfg.reach > 0.0:
                 self._update_reach(dt)
             if self.cfg.loop_flip > 0.0:

@@ -251,6 +251,52 @@ def test_free_radius_widens_the_turn_only_where_nothing_ahead_is_near() -> None:
             dataclasses.replace(cfg, free_clear=bad).check("settings", 3)
 
 
+def test_weave_swings_the_heading_by_its_amplitude_once_per_length_travelled() -> None:
+    from khepera3.robot import WHEEL_BASE
+
+    cfg = KheperaTaskConfig(**_THREE_REGIONS, weave_deg=6.0, weave_length=0.2)
+    task = KheperaAvoidance(cfg)
+    dt, heading, travelled, headings = 0.02, 0.0, 0.0, []
+    wheels = None
+    for k in range(1000):  # the table asks for straight ahead at half speed: 1 m in 20 s
+        task.observe(KheperaObservation([0.0, 0.0, 0.0], wheels, stamp=k * dt))
+        wheels = task.wheel_speeds([0.5, 0.5])
+        left, right = wheels
+        np.testing.assert_allclose(0.5 * (left + right), 0.05)  # the forward part kept
+        heading += (right - left) / WHEEL_BASE * dt
+        travelled += 0.5 * (left + right) * dt
+        headings.append(heading)
+    swing = np.degrees(np.asarray(headings))
+    assert travelled == pytest.approx(1.0)
+    assert swing.max() == pytest.approx(6.0, abs=0.1)
+    assert swing.min() == pytest.approx(-6.0, abs=0.1)
+    crossings = np.flatnonzero(np.diff(np.sign(swing[5:])) > 0)  # upward, once per swing
+    assert len(crossings) in (4, 5)  # 1 m / 0.2 m
+    task.observe(KheperaObservation([0.0, 0.0, 0.0], wheels, stamp=1000 * dt))
+    np.testing.assert_allclose(task.wheel_speeds([-0.5, -0.5]), [-0.05, -0.05])  # backing
+    np.testing.assert_allclose(task.wheel_speeds([0.5, -0.5]), [0.05, -0.05])  # a spin
+    off = KheperaAvoidance(dataclasses.replace(cfg, weave_deg=0.0))
+    off.observe(KheperaObservation([0.0, 0.0, 0.0], stamp=0.0))
+    np.testing.assert_allclose(off.wheel_speeds([0.5, 0.5]), [0.05, 0.05])
+    # weave_fade: full where nothing ahead reaches near_onset, none from the threshold on
+    fade = KheperaAvoidance(dataclasses.replace(cfg, weave_fade=True, near_onset=0.05))
+    fade.observe(KheperaObservation([0.0, 0.0, 0.0], stamp=0.0))  # phase 0: the peak turn
+    peak = fade.wheel_speeds([0.5, 0.5])
+    assert peak[1] - peak[0] > 0.01
+    fade.observe(KheperaObservation([0.0, 0.1, 0.0], stamp=0.0))  # halfway: half the turn
+    np.testing.assert_allclose(np.diff(fade.wheel_speeds([0.5, 0.5])), 0.5 * np.diff(peak))
+    fade.observe(KheperaObservation([0.2, 0.0, 0.0], stamp=0.0))  # at the threshold: none
+    np.testing.assert_allclose(fade.wheel_speeds([0.5, 0.5]), [0.05, 0.05])
+    fade.observe(KheperaObservation([0.0, 0.0, 0.9], stamp=0.0))  # behind only: full again
+    np.testing.assert_allclose(fade.wheel_speeds([0.5, 0.5]), peak)
+    for bad in (-1.0, 50.0, float("nan")):
+        with pytest.raises(Exception, match="weave_deg"):
+            dataclasses.replace(cfg, weave_deg=bad).check("settings", 3)
+    for bad in (0.0, float("inf")):
+        with pytest.raises(Exception, match="weave_length"):
+            dataclasses.replace(cfg, weave_length=bad).check("settings", 3)
+
+
 def test_progress_toward_a_near_front_fades_to_nothing_at_progress_clear() -> None:
     cfg = KheperaTaskConfig(progress=0.2, progress_clear=0.15, max_wheel_speed=0.1,
                             output_scale=1.0, progress_from="commanded")  # fmt: skip
