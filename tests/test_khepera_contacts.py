@@ -111,7 +111,7 @@ def test_a_board_end_met_along_its_axis_reads_only_when_the_heading_is_off_it(
     from benchmarks import khepera_board_end as board_end
 
     table = board_end.readings(0.015, (0.15, 0.09, 0.075), (0.0, 10.0), seed=0)
-    assert table[:, 0].max() < 0.01  # dead ahead: the walls' floor value, even 1 cm from it
+    assert table[:, 0].max() < 0.01  # dead ahead: the table's far value, even 0.8 cm from it
     assert table[0, 1] < 0.05 < 0.15 < table[1, 1] < table[2, 1]  # 10 degrees off: late
     assert board_end.main(["--out", str(tmp_path)]) == 0
     assert (tmp_path / "results.json").is_file() and (tmp_path / "board_end.png").is_file()

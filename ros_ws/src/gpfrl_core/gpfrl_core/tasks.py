@@ -164,8 +164,11 @@ class KheperaTaskConfig:
     #: weave_deg degrees either way of the path the table asks for, one full swing per
     #: weave_length metres travelled (the turn is proportional to the forward part, so the
     #: path's shape does not depend on the speed). The two front sensors' cones leave a wedge
-    #: dead ahead that no ray sees; swinging the heading sweeps it, so that a board's end met
-    #: along its axis enters a cone before the body touches it. 0: off (the dissertation's).
+    #: dead ahead that no ray sees; swinging the heading is meant to sweep it (measured: a
+    #: board's end is still seen only the last centimetres before contact, and the weave is
+    #: not adopted; benchmarks/khepera_learning.md). The swing is added in the learner's
+    #: frame, so at a handedness switch its turn changes sign and the heading's offset can
+    #: reach twice weave_deg once. 0: off (the dissertation's).
     weave_deg: float = 0.0
     #: Metres travelled forward per full swing of the weave, > 0.
     weave_length: float = 0.15
