@@ -396,9 +396,9 @@ class KheperaAvoidance:
         self._right = int(np.argmin(np.sin(to)))
         self._turn = 0.0  # the circling term's average turn
         self._last_wheels = np.zeros(2)
-        # near_slow: the regions that slow the robot, and the last reading's factor
-        self._slow_by = (np.flatnonzero(self._ahead) if cfg.near_slow_regions == "ahead"
-                         else np.array([self._front]))  # fmt: skip
+        # near_slow: whether every region ahead slows the robot (or the front alone), and the
+        # last reading's factor
+        self._slow_ahead = cfg.near_slow_regions == "ahead"
         self._slow_factor = 1.0
         # free_radius: the turn's limit per unit of forward part, and whether it applies now
         self._free_turn = 0.5 * WHEEL_BASE / cfg.free_radius if cfg.free_radius > 0.0 else 0.0
@@ -610,13 +610,16 @@ class KheperaAvoidance:
         if self.cfg.hold > 0.0:
             x = x if self._held is None else np.maximum(x, self.cfg.hold * self._held)
             self._held = x
-        if self.cfg.near_slow > 0.0:  # the nearest of near_slow_regions sets the factor
-            ramp = float(self._near_ramp(x[self._slow_by].max()))
-            self._slow_factor = 1.0 - self.cfg.near_slow * ramp
-        if self._weave > 0.0 and self.cfg.weave_fade:
-            self._weave_factor = 1.0 - float(self._near_ramp(x[self._ahead].max()))
-        if self._free_turn > 0.0:  # free space: nothing ahead reads from free_clear
-            self._free = bool(x[self._ahead].max() < self.cfg.free_clear)
+        fade = self._weave > 0.0 and self.cfg.weave_fade
+        if self.cfg.near_slow > 0.0 or fade or self._free_turn > 0.0:
+            ahead = float(x[self._ahead].max())  # the nearest region ahead, taken once
+            if self.cfg.near_slow > 0.0:  # the nearest of near_slow_regions sets the factor
+                nearest = ahead if self._slow_ahead else float(x[self._front])
+                self._slow_factor = 1.0 - self.cfg.near_slow * float(self._near_ramp(nearest))
+            if fade:
+                self._weave_factor = 1.0 - float(self._near_ramp(ahead))
+            if self._free_turn > 0.0:  # free space: nothing ahead reads from free_clear
+                self._free = ahead < self.cfg.free_clear
         if self.cfg.circling > 0.0 or self.cfg.turn_input:
             # T, the exponential average of the signed turn (right - left) / (2 max)
             left, right = self._term_wheels()
