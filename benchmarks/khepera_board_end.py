@@ -4,7 +4,7 @@ A board (``--thickness`` thick, 1 m long) lies along the x axis with its end at 
 robot stands on the axis behind it, its centre ``d`` metres from the end, its heading turned
 ``offset`` degrees off the board's axis. For each ``d`` and offset the simulator's noise-free
 readings (:meth:`gpfrl_sim.khepera.robot_sim.KheperaSim.sense_mean`, the rays the benchmark's
-runs cast) are normalised by 4000 as the driver does, and the largest of the four forward
+runs cast) are normalised by the driver's full scale (4000), and the largest of the four forward
 sensors (45 degrees left to 45 degrees right) is reported: how far ahead a board met along
 its axis is seen, and how much a swing of the heading (task ``weave_deg``) shows of it.
 
@@ -25,12 +25,11 @@ from numpy.typing import NDArray
 from benchmarks import common
 from gpfrl_sim.khepera.robot_sim import COLLISION_RADIUS, KheperaSim
 from gpfrl_sim.khepera.world import world_from_dict
-from khepera3.robot import IR_NAMES
+from khepera3.robot import IR_FULL_SCALE, IR_NAMES
 
 DISTANCES = (0.30, 0.25, 0.20, 0.15, 0.12, 0.10, 0.09, 0.08, 0.075, 0.07)
 OFFSETS = (0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 15.0)
 FORWARD = ("left_45", "front_left", "front_right", "right_45")
-NORMALISER = 4000.0  # the driver's ir/proximity scale
 
 
 def readings(thickness: float, distances: tuple[float, ...], offsets: tuple[float, ...],
@@ -44,9 +43,9 @@ def readings(thickness: float, distances: tuple[float, ...], offsets: tuple[floa
     out = np.zeros((len(distances), len(offsets)))
     for i, d in enumerate(distances):
         for j, offset in enumerate(offsets):
-            sim.pose = np.array([-d, 0.0, math.radians(offset)])
+            sim.reset((-d, 0.0, math.radians(offset)))
             mean, _ = sim.sense_mean()
-            out[i, j] = mean[forward].max() / NORMALISER
+            out[i, j] = mean[forward].max() / IR_FULL_SCALE
     return out
 
 

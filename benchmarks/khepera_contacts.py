@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from benchmarks import common
 from benchmarks.khepera_learning import resolve_world
 from gpfrl_sim.khepera import worldgen
-from gpfrl_sim.khepera.world import World, ray_distance, shipped_worlds
+from gpfrl_sim.khepera.world import World, ray_distance, segment_closest, shipped_worlds
 from khepera3.robot import IR_FIELD_OF_VIEW, IR_NAMES, IR_POSES, IR_USEFUL_RANGE, RING
 
 END_MAX = 0.03  # m: a box side shorter than this is a board's end face
@@ -102,13 +102,10 @@ def nearest(world: World, x: float, y: float) -> tuple[str, float, float, float,
     none = np.zeros((0, 4)), np.zeros((0, 3))
     best: tuple[str, float, float, float, Element] = ("side", math.inf, x, y, none)
     for k, (x1, y1, x2, y2) in enumerate(world.segments):
-        dx, dy = x2 - x1, y2 - y1
-        length2 = dx * dx + dy * dy
-        t = min(1.0, max(0.0, ((x - x1) * dx + (y - y1) * dy) / length2)) if length2 else 0.0
-        px, py = x1 + t * dx, y1 + t * dy
+        px, py = segment_closest(x, y, x1, y1, x2, y2)
         d = math.hypot(px - x, py - y)
         if d < best[1]:
-            kind = "board end" if math.sqrt(length2) < END_MAX else "side"
+            kind = "board end" if math.hypot(x2 - x1, y2 - y1) < END_MAX else "side"
             best = (kind, d, px, py, (world.segments[k:k + 1], none[1]))
     for k, (cx, cy, r) in enumerate(world.circles):
         d = math.hypot(cx - x, cy - y)

@@ -150,7 +150,6 @@ class RunScore:
 
     minutes: list[Minute]
     collisions_per_minute: list[int]
-    last_collision_s: float  # 0 when none
     roams: bool
     fell_3x: bool
     no_late_collision: bool
@@ -161,6 +160,11 @@ class RunScore:
     def collision_points(self) -> list[tuple[float, float]]:
         """Where each collision began: x, y (m)."""
         return [(x, y) for _, x, y, _ in self.collision_poses]
+
+    @property
+    def last_collision_s(self) -> float:
+        """When the last collision began (s from the run's start; 0 when none)."""
+        return float(self.collision_poses[-1][0]) if self.collision_poses else 0.0
 
     @property
     def passed(self) -> bool:
@@ -234,10 +238,9 @@ def score(trace: Trace) -> RunScore:
         minutes.append(Minute(mode, windows, c, float(step[a:b].sum()),
                               float(np.sum(trace.contact[a:b])) * trace.period, scrape_s,
                               scrape_s >= SCRAPE_S, m >= 1 and c > 0))  # fmt: skip
-    last = float((began[-1] + 1) * trace.period) if began.size else 0.0
     end = min(5, n_minutes) - 1
     return RunScore(
-        minutes, collisions, last,
+        minutes, collisions,
         roams=all(mm.mode == "roaming" for mm in minutes),
         fell_3x=fell_3x(collisions[0], collisions[end]),
         no_late_collision=sum(collisions[1:]) == 0,

@@ -111,13 +111,21 @@ def ray_distance(
 
 
 @kernel
-def segment_distance(px: float, py: float, x1: float, y1: float, x2: float, y2: float) -> float:
-    """Distance from the point to the segment."""
+def segment_closest(px: float, py: float, x1: float, y1: float, x2: float,
+                    y2: float) -> tuple[float, float]:  # fmt: skip
+    """The point of the segment nearest the point."""
     ex, ey = x2 - x1, y2 - y1
     length2 = ex * ex + ey * ey
     t = 0.0 if length2 == 0.0 else ((px - x1) * ex + (py - y1) * ey) / length2
     t = min(max(t, 0.0), 1.0)
-    qx, qy = x1 + t * ex - px, y1 + t * ey - py
+    return x1 + t * ex, y1 + t * ey
+
+
+@kernel
+def segment_distance(px: float, py: float, x1: float, y1: float, x2: float, y2: float) -> float:
+    """Distance from the point to the segment."""
+    qx, qy = segment_closest(px, py, x1, y1, x2, y2)
+    qx, qy = qx - px, qy - py
     return math.sqrt(qx * qx + qy * qy)
 
 
